@@ -1,0 +1,44 @@
+// The semexp command: one verb per use (cli/verb.hpp).
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <exception>
+#include <iostream>
+#include <memory>
+
+#include "cli/verb.hpp"
+
+namespace semexp::cli {
+std::vector<Verb>& verb_registry() {
+  static std::vector<Verb> verbs;
+  return verbs;
+}
+}  // namespace semexp::cli
+
+int main(int argc, char** argv) {
+  using semexp::cli::verb_registry;
+  CLI::App app{"semexp: semantic, object-centric exploration with an MAV, log-first"};
+  app.set_version_flag("--version", std::string("semexp ") + SEMEXP_VERSION);
+  app.require_subcommand(1);
+  auto verbs = verb_registry();
+  std::sort(verbs.begin(), verbs.end(),
+            [](const auto& a, const auto& b) { return a.name < b.name; });
+  std::function<int()> chosen;
+  for (auto& verb : verbs) {
+    CLI::App* sub = app.add_subcommand(verb.name, verb.description);
+    auto run = std::make_shared<std::function<int()>>(verb.setup(*sub));
+    sub->callback([run, &chosen] { chosen = *run; });
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : semexp::cli::kExitBadInput;
+  }
+  try {
+    return chosen ? chosen() : semexp::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "semexp: " << e.what() << "\n";
+    return semexp::cli::kExitBadInput;
+  }
+}

@@ -1,0 +1,11 @@
+# libFuzzer targets (SEMEXP_FUZZ=ON, clang). Each fuzz_<name>.cpp is one target.
+add_custom_target(fuzz_all)
+file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
+foreach(src IN LISTS fuzz_srcs)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${name} PRIVATE semexp_log)
+  add_dependencies(fuzz_all ${name})
+endforeach()

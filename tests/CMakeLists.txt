@@ -1,0 +1,7 @@
+# One GoogleTest executable per module folder (tests/<module>/CMakeLists.txt).
+file(GLOB children CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(child IN LISTS children)
+  if(IS_DIRECTORY ${child} AND EXISTS ${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()
