@@ -1,0 +1,96 @@
+#include "common/config_binding.hpp"
+
+#include <gtest/gtest.h>
+
+namespace semexp::config {
+namespace {
+
+struct Inner {
+  float resolution = 0.04f;
+  std::vector<std::string> classes = {"chair"};
+};
+template <class V>
+void describe(V& v, Inner& c) {
+  v.field("resolution", c.resolution);
+  v.field("classes", c.classes);
+}
+
+struct Outer {
+  int n = 20;
+  uint64_t seed = 1;
+  bool noise = true;
+  double p_fr = 0.5;
+  Eigen::Vector3f start{1, 2, 3};
+  std::map<std::string, float> per_class = {{"chair", 0.02f}};
+  Inner inner;
+};
+template <class V>
+void describe(V& v, Outer& c) {
+  v.field("n", c.n);
+  v.field("seed", c.seed);
+  v.field("noise", c.noise);
+  v.field("p_fr", c.p_fr);
+  v.field("start", c.start);
+  v.field("per_class", c.per_class);
+  v.section("inner", c.inner);
+}
+
+TEST(ConfigBinding, AppliesKeysAndKeepsDefaults) {
+  Outer c;
+  Status s = load_yaml("n: 5\ninner:\n  resolution: 0.02\n", "run.yaml", c);
+  ASSERT_TRUE(s.is_ok()) << s.message();
+  EXPECT_EQ(c.n, 5);
+  EXPECT_FLOAT_EQ(c.inner.resolution, 0.02f);
+  EXPECT_EQ(c.inner.classes, std::vector<std::string>{"chair"});
+  EXPECT_DOUBLE_EQ(c.p_fr, 0.5);
+}
+
+TEST(ConfigBinding, RoundTripsEveryField) {
+  Outer c;
+  c.n = 7;
+  c.seed = 18446744073709551615ull;
+  c.noise = false;
+  c.p_fr = 0.1 + 0.2;  // not representable exactly in short decimal
+  c.start = {0.1f, -2.5f, 1e-7f};
+  c.per_class["table"] = 0.03f;
+  c.inner.classes = {"chair", "sofa"};
+  const std::string text = to_yaml(c);
+  Outer d;
+  d.n = 0;
+  d.inner.classes.clear();
+  Status s = load_yaml(text, "resolved", d);
+  ASSERT_TRUE(s.is_ok()) << s.message() << "\n" << text;
+  EXPECT_EQ(d.n, 7);
+  EXPECT_EQ(d.seed, c.seed);
+  EXPECT_FALSE(d.noise);
+  EXPECT_EQ(d.p_fr, c.p_fr);  // bit for bit
+  EXPECT_EQ(d.start, c.start);
+  EXPECT_EQ(d.per_class, c.per_class);
+  EXPECT_EQ(d.inner.classes, c.inner.classes);
+  EXPECT_EQ(to_yaml(d), text);
+}
+
+TEST(ConfigBinding, RejectsUnknownKeysWithPathAndLine) {
+  Outer c;
+  Status s = load_yaml("n: 5\ninner:\n  resolutoin: 0.02\n", "run.yaml", c);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("run.yaml:3"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("inner.resolutoin"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("unknown key"), std::string::npos) << s.message();
+}
+
+TEST(ConfigBinding, RejectsWrongTypes) {
+  Outer c;
+  for (const char* bad :
+       {"n: five", "n: 2.5", "n: 99999999999", "seed: -1", "noise: maybe", "p_fr: nan", "p_fr: [1]",
+        "start: [1, 2]", "inner: 3", "per_class: [1]", "- 1"}) {
+    Status s = load_yaml(bad, "run.yaml", c);
+    EXPECT_FALSE(s.is_ok()) << bad;
+    EXPECT_NE(s.message().find("run.yaml"), std::string::npos) << s.message();
+  }
+  Status s = load_yaml("n: [unclosed", "run.yaml", c);
+  EXPECT_FALSE(s.is_ok());
+}
+
+}  // namespace
+}  // namespace semexp::config

@@ -1,0 +1,1 @@
+semexp_test(NAME test_recorder LIBS semexp_recorder semexp::opencv)
