@@ -1,0 +1,82 @@
+#include "pipeline/mapping/depth_frame.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace semexp::pipeline {
+
+namespace {
+
+std::string fmt(double v) {
+  if (std::isnan(v)) return "NaN";
+  if (std::isinf(v)) return v > 0 ? "+inf" : "-inf";
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+Status validate(const PinholeCamera& camera) {
+  auto bad = [](const char* field, const std::string& why) {
+    return error(ErrorCode::kInvalidArgument, std::string("camera.") + field + ": " + why);
+  };
+  if (camera.width <= 0 || camera.width > 65536)
+    return bad("width", "must be in [1, 65536], got " + std::to_string(camera.width));
+  if (camera.height <= 0 || camera.height > 65536)
+    return bad("height", "must be in [1, 65536], got " + std::to_string(camera.height));
+  if (!(std::isfinite(camera.fx) && camera.fx > 0))
+    return bad("fx", "must be > 0, got " + fmt(camera.fx));
+  if (!(std::isfinite(camera.fy) && camera.fy > 0))
+    return bad("fy", "must be > 0, got " + fmt(camera.fy));
+  if (!std::isfinite(camera.cx)) return bad("cx", "must be finite, got " + fmt(camera.cx));
+  if (!std::isfinite(camera.cy)) return bad("cy", "must be finite, got " + fmt(camera.cy));
+  if (!(std::isfinite(camera.d_min) && camera.d_min >= 0))
+    return bad("d_min", "must be >= 0, got " + fmt(camera.d_min));
+  if (!(std::isfinite(camera.d_max) && camera.d_max > camera.d_min))
+    return bad("d_max",
+               "must be finite and > d_min (" + fmt(camera.d_min) + "), got " + fmt(camera.d_max));
+  return Status::ok();
+}
+
+Status validate(const DepthFrame& frame) {
+  if (Status s = validate(frame.camera); !s) return s;
+  const int w = frame.camera.width, h = frame.camera.height;
+  auto bad = [](const std::string& what) { return error(ErrorCode::kBadInput, what); };
+  if (!frame.depth.same_size(w, h) || frame.depth.data.size() != size_t(w) * size_t(h))
+    return bad("depth image: size " + std::to_string(frame.depth.width) + "x" +
+               std::to_string(frame.depth.height) + " does not match the camera's " +
+               std::to_string(w) + "x" + std::to_string(h));
+  if (!frame.rgb.empty() &&
+      (!frame.rgb.same_size(w, h) || frame.rgb.data.size() != size_t(w) * size_t(h)))
+    return bad("rgb image: size " + std::to_string(frame.rgb.width) + "x" +
+               std::to_string(frame.rgb.height) + " does not match the camera's " +
+               std::to_string(w) + "x" + std::to_string(h) + " (leave it empty for no colour)");
+  for (int y = 0; y < h; ++y) {
+    const float* row = frame.depth.data.data() + size_t(y) * size_t(w);
+    for (int x = 0; x < w; ++x) {
+      const float d = row[x];
+      if (std::isfinite(d) && d >= 0.0f) continue;
+      const std::string where =
+          "depth pixel (" + std::to_string(x) + ", " + std::to_string(y) + "): ";
+      if (std::isnan(d)) return bad(where + "NaN");
+      if (std::isinf(d)) return bad(where + "infinite (" + fmt(d) + ")");
+      return bad(where + "negative (" + fmt(d) + " m)");
+    }
+  }
+  const Eigen::Matrix4f& m = frame.T_WC.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      if (!std::isfinite(m(r, c)))
+        return bad("T_WC(" + std::to_string(r) + ", " + std::to_string(c) + "): " + fmt(m(r, c)));
+  if (m(3, 0) != 0.0f || m(3, 1) != 0.0f || m(3, 2) != 0.0f || m(3, 3) != 1.0f)
+    return bad("T_WC: last row must be (0, 0, 0, 1)");
+  const Eigen::Matrix3f R = frame.T_WC.linear();
+  const float err = (R.transpose() * R - Eigen::Matrix3f::Identity()).cwiseAbs().maxCoeff();
+  if (!(err <= 1e-3f))
+    return bad("T_WC: rotation is not orthonormal (max |R^T R - I| = " + fmt(err) + ")");
+  if (!(R.determinant() > 0.0f)) return bad("T_WC: rotation is a reflection (det < 0)");
+  return Status::ok();
+}
+
+}  // namespace semexp::pipeline

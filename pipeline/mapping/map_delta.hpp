@@ -1,0 +1,59 @@
+#pragma once
+// A compact, deterministic encoding of map changes, generic over keys and values: a sequence of
+// (uint64 key, fixed-size value) entries with strictly increasing keys. Keys are stored as
+// varint gaps, values as byte planes (byte 0 of every value, then byte 1, ...), which leaves
+// runs that a general-purpose compressor (zstd in the log) squeezes well. The same entries give
+// the same bytes on every build. Used by the background occupancy map; the object maps may use
+// it with their own `kind` and value layout.
+//
+// Payload layout (all integers LEB128 varints unless stated):
+//   "SXMD" magic (4 bytes), format version (1 byte = 1), kind, sequence, value_size, count,
+//   count key gaps (the first gap is the first key), count * value_size value bytes (planes).
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/result.hpp"
+
+namespace semexp::pipeline {
+
+// FNV-1a, 64 bit, over `bytes`: the digest logged beside (or instead of) a delta.
+uint64_t fnv1a64(std::span<const uint8_t> bytes);
+
+// Appends v as an unsigned LEB128 varint.
+void put_varint(std::vector<uint8_t>& out, uint64_t v);
+
+// Collects entries and writes the payload. Not thread safe.
+class DeltaWriter {
+ public:
+  DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size);
+  // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
+  void add(uint64_t key, const uint8_t* value);
+  size_t entries() const { return keys_.size(); }
+  // The payload; the writer is empty afterwards.
+  std::vector<uint8_t> finish();
+
+ private:
+  uint32_t kind_;
+  uint64_t sequence_;
+  uint32_t value_size_;
+  std::vector<uint64_t> keys_;
+  std::vector<uint8_t> values_;
+};
+
+// A decoded payload: keys[i] with value bytes values[i * value_size, (i + 1) * value_size).
+struct DecodedDelta {
+  uint32_t kind = 0;
+  uint64_t sequence = 0;
+  uint32_t value_size = 0;
+  std::vector<uint64_t> keys;
+  std::vector<uint8_t> values;
+  const uint8_t* value(size_t i) const { return values.data() + i * value_size; }
+};
+
+// Decodes a payload; every length is checked against the bytes left, so damaged input gives a
+// kCorrupt status naming the offset, never a crash.
+Result<DecodedDelta> decode_delta(std::span<const uint8_t> payload);
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,614 @@
+// Projective integration, the initial free sphere, deltas and their replay (paper IV-A).
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <string>
+
+#include "pipeline/mapping/map_delta.hpp"
+#include "pipeline/mapping/occupancy_internal.hpp"
+
+namespace semexp::pipeline {
+
+using namespace occupancy_detail;
+
+namespace {
+
+int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
+
+void serialise(const Voxel& v, uint8_t out[8]) {
+  out[0] = uint8_t(uint16_t(v.lo));
+  out[1] = uint8_t(uint16_t(v.lo) >> 8);
+  out[2] = uint8_t(v.dist);
+  out[3] = uint8_t(v.dist >> 8);
+  out[4] = v.rgb.r;
+  out[5] = v.rgb.g;
+  out[6] = v.rgb.b;
+  out[7] = v.meta;
+}
+Voxel deserialise(const uint8_t in[8]) {
+  Voxel v;
+  v.lo = int16_t(uint16_t(in[0] | in[1] << 8));
+  v.dist = uint16_t(in[2] | in[3] << 8);
+  v.rgb = {in[4], in[5], in[6]};
+  v.meta = in[7];
+  return v;
+}
+
+// Min/max pyramid of the per-pixel update limits: `lo` is the camera z below which a voxel is
+// free, `hi` the z up to which any update happens. Each level halves the resolution (rounding
+// up), so a rectangle is bounded by the <= 2 x 2 tiles of the first level where it spans <= 2.
+struct Pyramid {
+  std::vector<int> w, h;
+  std::vector<std::vector<float>> lo, hi;
+
+  void build(const std::vector<float>& near, const std::vector<float>& far, int width, int height) {
+    w.assign(1, width);
+    h.assign(1, height);
+    lo.resize(1);
+    hi.resize(1);
+    lo[0] = near;
+    hi[0] = far;
+    while (w.back() > 1 || h.back() > 1) {
+      const int pw = w.back(), ph = h.back();
+      const int nw = (pw + 1) / 2, nh = (ph + 1) / 2;
+      const size_t L = lo.size();
+      lo.emplace_back(size_t(nw) * nh);
+      hi.emplace_back(size_t(nw) * nh);
+      const std::vector<float>& plo = lo[L - 1];
+      const std::vector<float>& phi = hi[L - 1];
+      for (int y = 0; y < nh; ++y) {
+        const int y0 = 2 * y, y1 = std::min(2 * y + 1, ph - 1);
+        for (int x = 0; x < nw; ++x) {
+          const int x0 = 2 * x, x1 = std::min(2 * x + 1, pw - 1);
+          const size_t a = size_t(y0) * pw + x0, b = size_t(y0) * pw + x1, c = size_t(y1) * pw + x0,
+                       d = size_t(y1) * pw + x1;
+          lo[L][size_t(y) * nw + x] = std::min(std::min(plo[a], plo[b]), std::min(plo[c], plo[d]));
+          hi[L][size_t(y) * nw + x] = std::max(std::max(phi[a], phi[b]), std::max(phi[c], phi[d]));
+        }
+      }
+      w.push_back(nw);
+      h.push_back(nh);
+    }
+  }
+  // Bounds over pixels [x0, x1] x [y0, y1] (inclusive, inside the image), conservative.
+  void query(int x0, int x1, int y0, int y1, float& out_lo, float& out_hi) const {
+    int L = 0;
+    while (((x1 >> L) - (x0 >> L)) > 1 || ((y1 >> L) - (y0 >> L)) > 1) ++L;
+    const int ww = w[L];
+    const int ax = x0 >> L, bx = x1 >> L, ay = y0 >> L, by = y1 >> L;
+    float l = lo[L][size_t(ay) * ww + ax], hh = hi[L][size_t(ay) * ww + ax];
+    auto take = [&](int x, int y) {
+      l = std::min(l, lo[L][size_t(y) * ww + x]);
+      hh = std::max(hh, hi[L][size_t(y) * ww + x]);
+    };
+    if (bx != ax) take(bx, ay);
+    if (by != ay) {
+      take(ax, by);
+      if (bx != ax) take(bx, by);
+    }
+    out_lo = l;
+    out_hi = hh;
+  }
+};
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+OccupancyMap::Impl::Impl(const OccupancyMapConfig& c) : config(c) {
+  assert(c.validate().is_ok());
+  res = c.resolution;
+  inv_res = 1.0f / res;
+  block_size = res * kBlockSide;
+  hit_q = quantise_lo(c.log_odds_hit);
+  miss_q = quantise_lo(c.log_odds_miss);
+  min_q = quantise_lo(c.log_odds_min);
+  max_q = quantise_lo(c.log_odds_max);
+  occ_thr_q = c.occupied_threshold / kLogOddsScale;
+  free_thr_q = c.free_threshold / kLogOddsScale;
+  bounded = !c.bounds.isEmpty();
+  bounds = c.bounds;
+}
+
+void OccupancyMap::Impl::expand(Block& b) {
+  if (b.slab >= 0) return;
+  if (!free_slabs.empty()) {
+    b.slab = free_slabs.back();
+    free_slabs.pop_back();
+  } else {
+    b.slab = int32_t(pool.size() / kBlockVoxels);
+    pool.resize(pool.size() + kBlockVoxels);
+  }
+  std::fill_n(fine(b), kBlockVoxels, b.coarse);
+}
+
+void OccupancyMap::Impl::release_slab(Block& b) {
+  if (b.slab < 0) return;
+  free_slabs.push_back(b.slab);
+  b.slab = -1;
+}
+
+bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
+                                      const Rgb8* colour) const {
+  const Voxel old = v;
+  const int lo = std::clamp(int(v.lo) + int(delta), int(min_q), int(max_q));
+  v.lo = int16_t(lo);
+  v.dist = std::min(v.dist, dist);
+  uint8_t w = v.weight();
+  if (colour) {
+    // Weighted running average with the hit count as weight (integer, round to nearest).
+    const int n = w + 1;
+    v.rgb.r = uint8_t((int(v.rgb.r) * w + colour->r + n / 2) / n);
+    v.rgb.g = uint8_t((int(v.rgb.g) * w + colour->g + n / 2) / n);
+    v.rgb.b = uint8_t((int(v.rgb.b) * w + colour->b + n / 2) / n);
+    w = uint8_t(std::min(n, config.colour_max_weight));
+  }
+  v.meta = uint8_t(kObservedBit | w);
+  return !(v == old);
+}
+
+void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
+  Block& b = blocks[bi];
+  const BlockMask old_free = b.free, old_unknown = b.unknown;
+  if (b.slab < 0) {
+    const Occupancy s = state(b.coarse);
+    b.free = s == Occupancy::kFree ? kMaskAll : kMaskNone;
+    b.unknown = s == Occupancy::kUnknown ? kMaskAll : kMaskNone;
+    b.all_free = s == Occupancy::kFree;
+    b.any_observed = b.coarse.observed();
+    b.max_lo = b.coarse.observed() ? b.coarse.lo : int16_t(0);
+  } else {
+    const Voxel* v = fine(b);
+    BlockMask fr = kMaskNone, un = kMaskNone;
+    int16_t max_lo = std::numeric_limits<int16_t>::min();
+    bool any = false;
+    for (int z = 0; z < 8; ++z) {
+      uint64_t f = 0, u = 0;
+      for (int i = 0; i < 64; ++i) {
+        const Voxel& x = v[z * 64 + i];
+        const Occupancy s = state(x);
+        f |= uint64_t(s == Occupancy::kFree) << i;
+        u |= uint64_t(s == Occupancy::kUnknown) << i;
+        if (x.observed()) {
+          any = true;
+          max_lo = std::max(max_lo, x.lo);
+        }
+      }
+      fr[z] = f;
+      un[z] = u;
+    }
+    b.free = fr;
+    b.unknown = un;
+    b.all_free = fr == kMaskAll;
+    b.any_observed = any;
+    b.max_lo = any ? max_lo : int16_t(0);
+  }
+  if (b.free != old_free || b.unknown != old_unknown) class_dirty.push_back(bi);
+}
+
+void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
+  Block& b = blocks[bi];
+  if (b.coarse == old) return;
+  const Block& kb = b;
+  const uint32_t begin = uint32_t(entries.size());
+  entries.push_back({0, b.coarse});
+  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), begin, begin + 1});
+  refresh_masks(bi);
+}
+
+void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old,
+                                          uint32_t entry_begin) {
+  Block& b = blocks[bi];
+  const Voxel* v = fine(b);
+  // Collapse to one coarse value when every voxel is the same, or every voxel is clamped free
+  // (then the block keeps the smallest range of its voxels: free space needs no finer one).
+  bool same = true, clamped_free = true;
+  uint16_t dmin = kNoDist;
+  for (int i = 0; i < kBlockVoxels; ++i) {
+    same = same && v[i] == v[0];
+    clamped_free = clamped_free && v[i].observed() && v[i].lo == min_q;
+    dmin = std::min(dmin, v[i].dist);
+  }
+  const uint64_t morton = block_morton(b.key.x(), b.key.y(), b.key.z());
+  if (same || clamped_free) {
+    Voxel c = v[0];
+    if (!same) c = Voxel{min_q, dmin, Rgb8{}, kObservedBit};
+    release_slab(b);
+    b.coarse = c;
+    entries.resize(entry_begin);
+    if (was_fine || !(c == old)) {
+      entries.push_back({0, c});
+      groups.push_back({morton, entry_begin, entry_begin + 1});
+    }
+  } else if (entries.size() > entry_begin) {
+    groups.push_back({morton, entry_begin, uint32_t(entries.size())});
+  }
+  refresh_masks(bi);
+}
+
+void OccupancyMap::Impl::update_frontiers() {
+  ++stamp;
+  std::vector<uint32_t> todo;
+  todo.reserve(class_dirty.size() * 3);
+  static const int kOff[6][3] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
+                                 {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
+  auto add = [&](uint32_t bi) {
+    if (blocks[bi].stamp == stamp) return;
+    blocks[bi].stamp = stamp;
+    todo.push_back(bi);
+  };
+  for (uint32_t bi : class_dirty) {
+    add(bi);
+    for (const auto& o : kOff) {
+      const uint32_t n = find_block(blocks[bi].key + Eigen::Vector3i(o[0], o[1], o[2]));
+      if (n != BlockHash::kNone) add(n);
+    }
+  }
+  class_dirty.clear();
+  for (uint32_t bi : todo) {
+    Block& b = blocks[bi];
+    BlockMask fr = kMaskNone;
+    if (!mask_empty(b.free)) {
+      std::array<const BlockMask*, 6> nb;
+      for (int f = 0; f < 6; ++f) {
+        const uint32_t n = find_block(b.key + Eigen::Vector3i(kOff[f][0], kOff[f][1], kOff[f][2]));
+        nb[f] = n == BlockHash::kNone ? &kMaskAll : &blocks[n].unknown;
+      }
+      fr = frontier_mask(b.free, b.unknown, nb);
+    }
+    if (fr != b.frontier) {
+      for (int z = 0; z < 8; ++z) {
+        frontier_total -= size_t(std::popcount(b.frontier[z]));
+        frontier_total += size_t(std::popcount(fr[z]));
+      }
+      b.frontier = fr;
+      frontier_cache_valid = false;
+    }
+  }
+}
+
+BackgroundDelta OccupancyMap::Impl::write_delta() {
+  std::sort(groups.begin(), groups.end(),
+            [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
+  DeltaWriter w(kBackgroundDeltaKind, version, 8);
+  BackgroundDelta out;
+  uint8_t buf[8];
+  for (const DeltaGroup& g : groups) {
+    for (uint32_t i = g.begin; i < g.end; ++i) {
+      const DeltaEntry& e = entries[i];
+      serialise(e.v, buf);
+      w.add(g.morton << 10 | e.sub, buf);
+      out.voxels_changed += e.sub == 0 ? kBlockVoxels : 1;
+    }
+  }
+  out.entries = w.entries();
+  out.payload = w.finish();
+  out.digest = fnv1a64(out.payload);
+  groups.clear();
+  entries.clear();
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& centre_W,
+                                                     float radius) {
+  Impl& m = *impl_;
+  ++m.version;
+  if (radius > 0.0f && centre_W.allFinite()) {
+    const Eigen::Vector3i v0 = m.voxel_key(centre_W - Eigen::Vector3f::Constant(radius));
+    const Eigen::Vector3i v1 = m.voxel_key(centre_W + Eigen::Vector3f::Constant(radius));
+    const Eigen::Vector3i b0(v0.x() >> 3, v0.y() >> 3, v0.z() >> 3);
+    const Eigen::Vector3i b1(v1.x() >> 3, v1.y() >> 3, v1.z() >> 3);
+    const float r2 = radius * radius;
+    for (int bx = b0.x(); bx <= b1.x(); ++bx)
+      for (int by = b0.y(); by <= b1.y(); ++by)
+        for (int bz = b0.z(); bz <= b1.z(); ++bz) {
+          const Eigen::Vector3i bk(bx, by, bz);
+          if (!block_in_range(bk)) continue;
+          const uint32_t bi = m.get_or_create(bk);
+          Block& b = m.blocks[bi];
+          const bool was_fine = b.slab >= 0;
+          const Voxel old = b.coarse;
+          m.expand(b);
+          Voxel* vox = m.fine(b);
+          const uint32_t begin = uint32_t(m.entries.size());
+          for (int z = 0; z < 8; ++z)
+            for (int y = 0; y < 8; ++y)
+              for (int x = 0; x < 8; ++x) {
+                const Eigen::Vector3i key = bk * 8 + Eigen::Vector3i(x, y, z);
+                const Eigen::Vector3f p =
+                    (key.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.res;
+                if ((p - centre_W).squaredNorm() > r2) continue;
+                if (m.bounded && !m.bounds.contains(p)) continue;
+                Voxel& v = vox[voxel_index(x, y, z)];
+                const Voxel before = v;
+                v.lo = m.min_q;
+                v.meta |= kObservedBit;
+                if (!(v == before)) m.entries.push_back({uint16_t(512 + voxel_index(x, y, z)), v});
+              }
+          m.finish_fine_edit(bi, was_fine, old, begin);
+        }
+  }
+  m.update_frontiers();
+  return m.write_delta();
+}
+
+Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
+  if (Status s = validate(frame); !s) return s;
+  Impl& m = *impl_;
+  const PinholeCamera& cam = frame.camera;
+  const Eigen::Vector3f t_WC = frame.T_WC.translation();
+  if (!(t_WC.cwiseAbs().maxCoeff() < float(kBlockCoordOffset - 128) * m.block_size))
+    return error(ErrorCode::kBadInput,
+                 "T_WC: camera position outside the map's range (+-" +
+                     std::to_string(float(kBlockCoordOffset - 128) * m.block_size) + " m)");
+  const int W = cam.width, H = cam.height;
+  const float tau = m.config.surface_band;
+  const float clear = m.config.invalid_clear_distance;
+
+  // Per-pixel limits: voxels with camera z < near are free, near <= z <= far are hits (only for
+  // valid readings: far < near marks "no hit"), beyond is unobserved. `reach` is the largest z
+  // that is updated at all (the pyramid's max).
+  std::vector<float> near(size_t(W) * H), far(size_t(W) * H), reach(size_t(W) * H);
+  float reach_max = 0.0f;
+  for (size_t i = 0; i < near.size(); ++i) {
+    const float d = frame.depth.data[i];
+    if (d >= cam.d_min && d <= cam.d_max && d > 0.0f) {
+      near[i] = std::max(d - tau, 0.0f);
+      far[i] = d + tau;
+      reach[i] = far[i];
+    } else {
+      near[i] = clear;
+      far[i] = -1.0f;
+      reach[i] = clear;
+    }
+    reach_max = std::max(reach_max, reach[i]);
+  }
+  const Rgb8* rgb = frame.rgb.empty() ? nullptr : frame.rgb.data.data();
+
+  ++m.version;
+  if (reach_max <= 0.0f) {
+    m.update_frontiers();
+    return m.write_delta();
+  }
+  Pyramid pyr;
+  pyr.build(near, reach, W, H);
+
+  const Eigen::Matrix3f R_CW = frame.T_WC.linear().transpose();
+  const Eigen::Vector3f t_CW = -R_CW * t_WC;
+
+  // The frustum's bounding box up to reach_max, in blocks, cut to the bounds.
+  Eigen::AlignedBox3f box(t_WC, t_WC);
+  for (float u : {-0.5f, float(W) - 0.5f})
+    for (float v : {-0.5f, float(H) - 0.5f}) box.extend(frame.T_WC * (cam.ray_C(u, v) * reach_max));
+  if (m.bounded) box = box.intersection(m.bounds);
+  if (box.isEmpty()) {
+    m.update_frontiers();
+    return m.write_delta();
+  }
+  constexpr int kRoot = 8;  // root nodes of 8^3 blocks
+  auto floor_div = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+  const Eigen::Vector3i vb0 = m.voxel_key(box.min()), vb1 = m.voxel_key(box.max());
+  const Eigen::Vector3i r0(floor_div(vb0.x() >> 3, kRoot), floor_div(vb0.y() >> 3, kRoot),
+                           floor_div(vb0.z() >> 3, kRoot));
+  const Eigen::Vector3i r1(floor_div(vb1.x() >> 3, kRoot), floor_div(vb1.y() >> 3, kRoot),
+                           floor_div(vb1.z() >> 3, kRoot));
+
+  const float fx = cam.fx, fy = cam.fy, cx = cam.cx, cy = cam.cy;
+  const float res = m.res;
+  const Eigen::Vector3f step_x = R_CW.col(0) * res, step_y = R_CW.col(1) * res,
+                        step_z = R_CW.col(2) * res;
+
+  // Voxel-by-voxel update of one block (the surface band or a partly visible block).
+  auto fine_block = [&](const Eigen::Vector3i& bk) {
+    const uint32_t bi = m.get_or_create(bk);
+    Block& b = m.blocks[bi];
+    const bool was_fine = b.slab >= 0;
+    const Voxel old = b.coarse;
+    m.expand(b);
+    Voxel* vox = m.fine(b);
+    const uint32_t begin = uint32_t(m.entries.size());
+    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
+    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y) {
+        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
+        for (int x = 0; x < 8; ++x, p += step_x) {
+          const float pz = p.z();
+          if (pz <= 1e-4f) continue;
+          const float iz = 1.0f / pz;
+          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
+          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) continue;
+          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
+          int16_t delta;
+          const Rgb8* col = nullptr;
+          if (pz < near[pix]) {
+            delta = m.miss_q;
+          } else if (pz <= far[pix]) {
+            delta = m.hit_q;
+            if (rgb) col = rgb + pix;
+          } else {
+            continue;
+          }
+          if (m.bounded) {
+            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+            if (!m.bounds.contains(pw)) continue;
+          }
+          const int idx = voxel_index(x, y, z);
+          if (m.apply_update(vox[idx], delta, quantise_dist(p.norm()), col))
+            m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+        }
+      }
+    m.finish_fine_edit(bi, was_fine, old, begin);
+  };
+
+  // Every voxel of the block is in front of the measured surfaces: one miss for all.
+  auto free_block = [&](const Eigen::Vector3i& bk) {
+    const uint32_t bi = m.get_or_create(bk);
+    Block& b = m.blocks[bi];
+    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
+    if (b.slab < 0) {
+      const Voxel old = b.coarse;
+      const Eigen::Vector3f centre =
+          (bk.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.block_size;
+      m.apply_update(b.coarse, m.miss_q, quantise_dist((centre - t_WC).norm()), nullptr);
+      m.finish_coarse_edit(bi, old);
+      return;
+    }
+    Voxel* vox = m.fine(b);
+    const uint32_t begin = uint32_t(m.entries.size());
+    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y) {
+        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
+        for (int x = 0; x < 8; ++x, p += step_x) {
+          const int idx = voxel_index(x, y, z);
+          if (m.apply_update(vox[idx], m.miss_q, quantise_dist(p.norm()), nullptr))
+            m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+        }
+      }
+    m.finish_fine_edit(bi, true, b.coarse, begin);
+  };
+
+  // The implicit octree over block-aligned nodes of s^3 blocks.
+  auto visit = [&](auto&& self, const Eigen::Vector3i& b0, int s) -> void {
+    // Box of the voxel centres inside the node.
+    const Eigen::Vector3f lo_W = (b0.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
+    const float ext = (float(s) * 8.0f - 1.0f) * res;
+    if (m.bounded) {
+      const Eigen::AlignedBox3f nb(lo_W, lo_W + Eigen::Vector3f::Constant(ext));
+      if (!m.bounds.intersects(nb)) return;
+    }
+    const Eigen::Vector3f c0 = R_CW * lo_W + t_CW;
+    const Eigen::Vector3f ex = R_CW.col(0) * ext, ey = R_CW.col(1) * ext, ez = R_CW.col(2) * ext;
+    float zmin = 1e30f, zmax = -1e30f, umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f;
+    bool straddles = false;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3f p = c0 + ((c & 1) ? ex : Eigen::Vector3f::Zero()) +
+                                ((c & 2) ? ey : Eigen::Vector3f::Zero()) +
+                                ((c & 4) ? ez : Eigen::Vector3f::Zero());
+      zmin = std::min(zmin, p.z());
+      zmax = std::max(zmax, p.z());
+      if (p.z() <= 1e-4f) {
+        straddles = true;
+        continue;
+      }
+      const float u = fx * p.x() / p.z() + cx, v = fy * p.y() / p.z() + cy;
+      umin = std::min(umin, u);
+      umax = std::max(umax, u);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
+    }
+    if (zmax <= 1e-4f) return;     // wholly behind the camera
+    if (zmin > reach_max) return;  // beyond every measurement
+    if (straddles) {
+      if (s > 1) {
+        const int h = s / 2;
+        for (int c = 0; c < 8; ++c)
+          self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
+      } else {
+        fine_block(b0);
+      }
+      return;
+    }
+    if (umax <= -0.5f || umin >= float(W) - 0.5f || vmax <= -0.5f || vmin >= float(H) - 0.5f)
+      return;
+    const int px0 = std::max(0, int(std::floor(umin + 0.5f))),
+              px1 = std::min(W - 1, int(std::floor(umax + 0.5f)));
+    const int py0 = std::max(0, int(std::floor(vmin + 0.5f))),
+              py1 = std::min(H - 1, int(std::floor(vmax + 0.5f)));
+    if (px0 > px1 || py0 > py1) return;
+    float qlo, qhi;
+    pyr.query(px0, px1, py0, py1, qlo, qhi);
+    if (zmin > qhi) return;  // behind every surface it projects onto: unobserved
+    bool inside = umin > -0.5f && umax < float(W) - 0.5f && vmin > -0.5f && vmax < float(H) - 0.5f;
+    if (inside && m.bounded) {
+      const Eigen::AlignedBox3f nb(lo_W, lo_W + Eigen::Vector3f::Constant(ext));
+      inside = m.bounds.contains(nb);
+    }
+    if (inside && zmax < qlo) {  // wholly in front of the surfaces: free at this level
+      for (int z = 0; z < s; ++z)
+        for (int y = 0; y < s; ++y)
+          for (int x = 0; x < s; ++x) free_block(b0 + Eigen::Vector3i(x, y, z));
+      return;
+    }
+    if (s > 1) {
+      const int h = s / 2;
+      for (int c = 0; c < 8; ++c)
+        self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
+    } else {
+      fine_block(b0);
+    }
+  };
+
+  for (int rx = r0.x(); rx <= r1.x(); ++rx)
+    for (int ry = r0.y(); ry <= r1.y(); ++ry)
+      for (int rz = r0.z(); rz <= r1.z(); ++rz)
+        visit(visit, Eigen::Vector3i(rx, ry, rz) * kRoot, kRoot);
+
+  m.update_frontiers();
+  return m.write_delta();
+}
+
+Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
+  Impl& m = *impl_;
+  Result<DecodedDelta> dec = decode_delta(payload);
+  if (!dec) return dec.status();
+  const DecodedDelta& d = *dec;
+  if (d.kind != kBackgroundDeltaKind)
+    return error(ErrorCode::kBadInput, "background delta: kind " + std::to_string(d.kind) +
+                                           " is not a background map delta (" +
+                                           std::to_string(kBackgroundDeltaKind) + ")");
+  if (d.value_size != 8)
+    return error(ErrorCode::kBadInput,
+                 "background delta: value size " + std::to_string(d.value_size) + " (expected 8)");
+  if (d.sequence != m.version + 1)
+    return error(ErrorCode::kBadInput, "background delta: sequence " + std::to_string(d.sequence) +
+                                           " applied to a map at version " +
+                                           std::to_string(m.version) + " (expected " +
+                                           std::to_string(m.version + 1) + ")");
+  // Check everything before changing the map.
+  for (size_t i = 0; i < d.keys.size(); ++i) {
+    const uint64_t sub = d.keys[i] & 1023;
+    const Voxel v = deserialise(d.value(i));
+    const std::string where = "background delta: entry " + std::to_string(i) + ": ";
+    if (sub != 0 && sub < 512)
+      return error(ErrorCode::kCorrupt, where + "bad cell index " + std::to_string(sub));
+    if ((d.keys[i] >> 10) >> (3 * kBlockCoordBits) != 0)
+      return error(ErrorCode::kCorrupt, where + "block key out of range");
+    if (v.lo < m.min_q || v.lo > m.max_q)
+      return error(ErrorCode::kCorrupt,
+                   where + "log-odds " + std::to_string(v.lo) + " outside the clamping range");
+    if (v.weight() > m.config.colour_max_weight)
+      return error(ErrorCode::kCorrupt,
+                   where + "colour weight " + std::to_string(v.weight()) + " too large");
+  }
+  ++m.version;
+  ++m.stamp;
+  std::vector<uint32_t> touched;
+  for (size_t i = 0; i < d.keys.size(); ++i) {
+    const uint64_t sub = d.keys[i] & 1023;
+    const Eigen::Vector3i bk = block_from_morton(d.keys[i] >> 10);
+    const uint32_t bi = m.get_or_create(bk);
+    Block& b = m.blocks[bi];
+    if (b.stamp != m.stamp) {
+      b.stamp = m.stamp;
+      touched.push_back(bi);
+    }
+    const Voxel v = deserialise(d.value(i));
+    if (sub == 0) {
+      m.release_slab(b);
+      b.coarse = v;
+    } else {
+      m.expand(b);
+      m.fine(b)[sub - 512] = v;
+    }
+  }
+  for (uint32_t bi : touched) m.refresh_masks(bi);
+  m.update_frontiers();
+  return Status::ok();
+}
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,238 @@
+#pragma once
+// Internal layout of OccupancyMap (not part of the public API; included by the occupancy_*.cpp
+// files and white-box tests only).
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "pipeline/mapping/frontiers.hpp"
+#include "pipeline/mapping/occupancy_map.hpp"
+
+namespace semexp::pipeline::occupancy_detail {
+
+constexpr int kBlockSide = 8;
+constexpr int kBlockShift = 3;
+constexpr int kBlockVoxels = 512;
+constexpr float kLogOddsScale = 0.001f;  // stored log-odds unit
+constexpr uint16_t kNoDist = 0xffff;     // never observed from a camera
+constexpr uint8_t kObservedBit = 0x80;
+constexpr int kBlockCoordBits = 18;  // per axis in the Morton key: +-2^17 blocks (42 km at 4 cm)
+constexpr int32_t kBlockCoordOffset = 1 << (kBlockCoordBits - 1);
+
+// A voxel (or the single value of a coarse block): 8 bytes.
+struct Voxel {
+  int16_t lo = 0;           // log-odds / 1000, 0 when unobserved
+  uint16_t dist = kNoDist;  // minimum observed Euclidean range, millimetres
+  Rgb8 rgb;
+  uint8_t meta = 0;  // bit 7: observed; bits 0-6: colour weight (hit count, saturating)
+  bool observed() const { return meta & kObservedBit; }
+  uint8_t weight() const { return meta & 0x7f; }
+  friend bool operator==(const Voxel& a, const Voxel& b) {
+    return a.lo == b.lo && a.dist == b.dist && a.rgb == b.rgb && a.meta == b.meta;
+  }
+};
+static_assert(sizeof(Voxel) == 8);
+
+inline float dist_metres(uint16_t d) {
+  return d == kNoDist ? std::numeric_limits<float>::infinity() : float(d) * 0.001f;
+}
+inline uint16_t quantise_dist(float range) {
+  const float mm = range * 1000.0f + 0.5f;
+  return mm >= 65534.0f ? uint16_t(65534) : uint16_t(mm);
+}
+
+inline uint64_t spread3(uint64_t v) {  // 21 bits -> every third bit
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffull;
+  v = (v | v << 16) & 0x1f0000ff0000ffull;
+  v = (v | v << 8) & 0x100f00f00f00f00full;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+inline uint64_t compact3(uint64_t v) {
+  v &= 0x1249249249249249ull;
+  v = (v ^ (v >> 2)) & 0x10c30c30c30c30c3ull;
+  v = (v ^ (v >> 4)) & 0x100f00f00f00f00full;
+  v = (v ^ (v >> 8)) & 0x1f0000ff0000ffull;
+  v = (v ^ (v >> 16)) & 0x1f00000000ffffull;
+  v = (v ^ (v >> 32)) & 0x1fffff;
+  return v;
+}
+// Morton code of a block (54 bits); sorting by it keeps nearby blocks near in deltas.
+inline uint64_t block_morton(int32_t x, int32_t y, int32_t z) {
+  return spread3(uint64_t(x + kBlockCoordOffset)) | spread3(uint64_t(y + kBlockCoordOffset)) << 1 |
+         spread3(uint64_t(z + kBlockCoordOffset)) << 2;
+}
+inline Eigen::Vector3i block_from_morton(uint64_t m) {
+  return {int32_t(compact3(m)) - kBlockCoordOffset, int32_t(compact3(m >> 1)) - kBlockCoordOffset,
+          int32_t(compact3(m >> 2)) - kBlockCoordOffset};
+}
+inline bool block_in_range(const Eigen::Vector3i& b) {
+  return (b.array() > -kBlockCoordOffset + 1).all() && (b.array() < kBlockCoordOffset - 1).all();
+}
+
+struct Block {
+  Eigen::Vector3i key;        // block coordinates: voxel key >> 3
+  int32_t slab = -1;          // fine voxels at pool[slab * 512], or -1 when coarse
+  Voxel coarse;               // the value of every voxel while coarse
+  bool all_free = false;      // summary: every voxel observed and free
+  bool any_observed = false;  // summary
+  int16_t max_lo = 0;         // summary: maximum log-odds over observed voxels
+  uint32_t stamp = 0;         // scratch: last pass that visited the block
+  BlockMask free = kMaskNone, unknown = kMaskAll, frontier = kMaskNone;
+};
+
+// Open-addressing hash (linear probing) from a block's Morton code to its index in `blocks`.
+class BlockHash {
+ public:
+  static constexpr uint32_t kNone = 0xffffffffu;
+  BlockHash() { rehash(1024); }
+  uint32_t find(uint64_t key) const {
+    size_t i = slot(key);
+    while (true) {
+      const uint64_t k = keys_[i];
+      if (k == key) return vals_[i];
+      if (k == kEmpty) return kNone;
+      i = (i + 1) & mask_;
+    }
+  }
+  void insert(uint64_t key, uint32_t value) {
+    if ((size_ + 1) * 2 > keys_.size()) rehash(keys_.size() * 2);
+    size_t i = slot(key);
+    while (keys_[i] != kEmpty) {
+      assert(keys_[i] != key);
+      i = (i + 1) & mask_;
+    }
+    keys_[i] = key;
+    vals_[i] = value;
+    ++size_;
+  }
+  size_t memory_bytes() const { return keys_.capacity() * 8 + vals_.capacity() * 4; }
+
+ private:
+  static constexpr uint64_t kEmpty = ~0ull;
+  size_t slot(uint64_t key) const { return size_t((key * 0x9e3779b97f4a7c15ull) >> shift_); }
+  void rehash(size_t n) {
+    std::vector<uint64_t> ok = std::move(keys_);
+    std::vector<uint32_t> ov = std::move(vals_);
+    keys_.assign(n, kEmpty);
+    vals_.assign(n, 0);
+    mask_ = n - 1;
+    shift_ = 64 - std::countr_zero(n);
+    size_ = 0;
+    for (size_t i = 0; i < ok.size(); ++i)
+      if (ok[i] != kEmpty) insert(ok[i], ov[i]);
+  }
+  std::vector<uint64_t> keys_;
+  std::vector<uint32_t> vals_;
+  size_t mask_ = 0;
+  int shift_ = 0;
+  size_t size_ = 0;
+};
+
+// One changed cell recorded during an update: sub 0 = the coarse block, 512 + i = voxel i.
+struct DeltaEntry {
+  uint16_t sub;
+  Voxel v;
+};
+struct DeltaGroup {
+  uint64_t morton;
+  uint32_t begin, end;
+};
+
+inline int voxel_index(int x, int y, int z) { return x + 8 * y + 64 * z; }
+
+}  // namespace semexp::pipeline::occupancy_detail
+
+namespace semexp::pipeline {
+
+struct OccupancyMap::Impl {
+  using Voxel = occupancy_detail::Voxel;
+  using Block = occupancy_detail::Block;
+  using BlockHash = occupancy_detail::BlockHash;
+  using DeltaEntry = occupancy_detail::DeltaEntry;
+  using DeltaGroup = occupancy_detail::DeltaGroup;
+
+  explicit Impl(const OccupancyMapConfig& c);
+
+  OccupancyMapConfig config;
+  float res, inv_res, block_size;
+  int16_t hit_q, miss_q, min_q, max_q;
+  float occ_thr_q, free_thr_q;  // thresholds in stored units
+  bool bounded;
+  Eigen::AlignedBox3f bounds;
+
+  std::vector<Block> blocks;
+  std::vector<Voxel> pool;
+  std::vector<int32_t> free_slabs;
+  BlockHash hash;
+  uint64_t version = 0;
+  uint32_t stamp = 0;
+  size_t frontier_total = 0;
+  mutable std::vector<Eigen::Vector3i> frontier_cache;
+  mutable bool frontier_cache_valid = true;
+
+  // Per-update scratch.
+  std::vector<DeltaEntry> entries;
+  std::vector<DeltaGroup> groups;
+  std::vector<uint32_t> class_dirty;
+
+  // --- lookups
+  Eigen::Vector3i voxel_key(const Eigen::Vector3f& p) const {
+    return (p * inv_res).array().floor().cast<int>();
+  }
+  uint32_t find_block(const Eigen::Vector3i& b) const {
+    if (!occupancy_detail::block_in_range(b)) return BlockHash::kNone;
+    return hash.find(occupancy_detail::block_morton(b.x(), b.y(), b.z()));
+  }
+  uint32_t get_or_create(const Eigen::Vector3i& b) {
+    const uint64_t m = occupancy_detail::block_morton(b.x(), b.y(), b.z());
+    uint32_t i = hash.find(m);
+    if (i != BlockHash::kNone) return i;
+    i = uint32_t(blocks.size());
+    blocks.emplace_back();
+    blocks.back().key = b;
+    hash.insert(m, i);
+    return i;
+  }
+  Voxel* fine(const Block& b) { return pool.data() + size_t(b.slab) * 512; }
+  const Voxel* fine(const Block& b) const { return pool.data() + size_t(b.slab) * 512; }
+  Voxel voxel_at(const Eigen::Vector3i& v) const {
+    using namespace occupancy_detail;
+    const Eigen::Vector3i bk(v.x() >> kBlockShift, v.y() >> kBlockShift, v.z() >> kBlockShift);
+    const uint32_t bi = find_block(bk);
+    if (bi == BlockHash::kNone) return Voxel{};
+    const Block& b = blocks[bi];
+    if (b.slab < 0) return b.coarse;
+    return fine(b)[voxel_index(v.x() & 7, v.y() & 7, v.z() & 7)];
+  }
+  Occupancy state(const Voxel& v) const {
+    if (!v.observed()) return Occupancy::kUnknown;
+    if (float(v.lo) > occ_thr_q) return Occupancy::kOccupied;
+    if (float(v.lo) < free_thr_q) return Occupancy::kFree;
+    return Occupancy::kUnknown;
+  }
+  bool is_free(const Voxel& v) const { return v.observed() && float(v.lo) < free_thr_q; }
+  bool is_unknown(const Voxel& v) const { return state(v) == Occupancy::kUnknown; }
+
+  // --- updates (occupancy_integrate.cpp)
+  void expand(Block& b);
+  void release_slab(Block& b);
+  // After editing a block's fine voxels: collapse if possible, record the delta group,
+  // refresh summary and masks. `was_fine`/`old` describe the block before the edit.
+  void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin);
+  void finish_coarse_edit(uint32_t bi, const Voxel& old);
+  void refresh_masks(uint32_t bi);
+  void update_frontiers();
+  BackgroundDelta write_delta();
+  bool apply_update(Voxel& v, int16_t delta, uint16_t dist, const Rgb8* colour) const;
+};
+
+}  // namespace semexp::pipeline

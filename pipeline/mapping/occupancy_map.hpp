@@ -1,0 +1,182 @@
+#pragma once
+// The background occupancy map (paper section IV-A): a multi-resolution occupancy map of the
+// kind the paper used (supereight's), semexp's own implementation.
+//
+// Layout: sparse blocks of 8^3 voxels of side `resolution` (0.04 m: 0.32 m blocks) in an
+// open-addressing block hash. A block is held either coarse (one value for all its voxels:
+// free space far from surfaces, updated as one node) or fine (512 voxels, near surfaces). The
+// projective integration walks the camera frustum as an implicit octree of block-aligned nodes
+// (2.56 m down to one block) against a min/max pyramid of the depth image, so nodes wholly in
+// front of every measured surface are updated at the coarsest level, nodes wholly behind are
+// skipped, and only the blocks the surface band crosses are updated voxel by voxel. Each voxel
+// or coarse block is updated at most once per frame. Each block keeps a summary (maximum
+// log-odds, whether all or any voxels are observed) so sphere queries and ray marches step
+// over free and unknown space a block at a time.
+//
+// Values are stored quantised (log-odds in 1/1000, minimum range in millimetres), so deltas
+// carry exact values and replaying them rebuilds the same map bit for bit.
+//
+// Not thread safe. Deterministic: the same calls give the same map, deltas and answers.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "common/result.hpp"
+#include "pipeline/mapping/depth_frame.hpp"
+#include "pipeline/types.hpp"
+
+namespace semexp::pipeline {
+
+enum class Occupancy : uint8_t { kUnknown, kFree, kOccupied };
+
+// Parameters of the background map. Log-odds defaults are OctoMap's (hit p = 0.7, miss p = 0.4,
+// clamping at p = 0.12 and 0.97), so the map and the OctoMap oracle fuse evidence alike.
+struct OccupancyMapConfig {
+  float resolution = 0.04f;  // voxel side r, metres (paper Table I)
+  float log_odds_hit = 0.85f;
+  float log_odds_miss = -0.4f;
+  float log_odds_min = -2.0f;  // clamping: a voxel clamped free and seen free again is unchanged
+  float log_odds_max = 3.5f;
+  // Occupied when log-odds > occupied_threshold, free when < free_threshold, otherwise (and when
+  // never observed) unknown. OctoMap's decision boundary is p = 0.5, i.e. 0.
+  float occupied_threshold = 0.0f;
+  float free_threshold = 0.0f;
+  // Half-width (metres, along the ray in camera z) of the band around a measured depth whose
+  // voxels are updated as hits. 0.75 r: the voxel holding the surface point is hit, its
+  // neighbours along the ray are not (so walls are about one voxel thick, as in OctoMap).
+  float surface_band = 0.03f;
+  // Readings that are invalid (0, below d_min) or beyond d_max clear free space up to this
+  // distance (camera z, metres); 0 = not at all. Default 0: a missing reading may be a surface
+  // too near, too far, or black, so it is no evidence of free space; the invalid-depth history
+  // (paper section IV-C) makes the planner look there again instead.
+  float invalid_clear_distance = 0.0f;
+  // Radius of the free sphere the pipeline sets around the start position (paper: the initial
+  // free space needed to plan the first path). Used by callers of initialise_free_sphere.
+  float initial_free_radius = 1.0f;
+  // Colour is a running average weighted by the voxel's hit count (the occupancy evidence,
+  // paper section IV-A3), which saturates here: later colours still count 1/(weight+1), and a
+  // surface seen every frame stops changing its stored weight (compact deltas).
+  int colour_max_weight = 16;
+  // Voxels whose centre is outside `bounds` are never updated; an empty box (the default) means
+  // unbounded.
+  Eigen::AlignedBox3f bounds;
+
+  Status validate() const;
+};
+
+// One integration's changes: `payload` is a map_delta.hpp payload (kind kBackgroundDeltaKind)
+// holding every voxel or coarse block whose stored value changed, with its new value, sorted by
+// key; `digest` is fnv1a64(payload); `voxels_changed` counts voxels (a coarse block counts as
+// its 512 voxels).
+struct BackgroundDelta {
+  std::vector<uint8_t> payload;
+  uint64_t digest = 0;
+  uint64_t entries = 0;
+  uint64_t voxels_changed = 0;
+};
+
+constexpr uint32_t kBackgroundDeltaKind = 1;
+
+// A stored cell of the map: a voxel (level 0) or a coarse block (level 3, size 8 r).
+struct Leaf {
+  Eigen::Vector3f centre;  // p_W, metres
+  float size;              // side, metres
+  float log_odds;
+  Rgb8 colour;
+  uint8_t weight;      // number of surface (hit) observations fused into colour, saturating
+  float min_distance;  // minimum Euclidean range from a camera centre, metres; +inf if none
+  bool observed;       // updated at least once (by a frame or the initial free sphere)
+  int level;           // 0 voxel, 3 coarse block
+};
+
+class OccupancyMap {
+ public:
+  // The config must be valid (asserted; call config.validate() first).
+  explicit OccupancyMap(const OccupancyMapConfig& config);
+  ~OccupancyMap();
+  OccupancyMap(OccupancyMap&&) noexcept;
+  OccupancyMap& operator=(OccupancyMap&&) noexcept;
+
+  const OccupancyMapConfig& config() const;
+
+  // Sets every voxel whose centre lies within `radius` of centre_W to free (log_odds_min,
+  // observed; its minimum range stays unknown), as the paper's code does at the start. Counts
+  // as one map change: increments version() and returns its delta.
+  BackgroundDelta initialise_free_sphere(const Eigen::Vector3f& centre_W, float radius);
+
+  // Projective integration of one frame (each voxel or coarse node updated at most once).
+  // Rejects an invalid frame (see validate(DepthFrame)) without changing the map.
+  Result<BackgroundDelta> integrate(const DepthFrame& frame);
+
+  // Applies a payload returned by integrate/initialise_free_sphere to this map; applying the
+  // deltas of a map in order to a fresh map of the same config rebuilds it exactly. Checks the
+  // payload (kind, value size, that its sequence is version() + 1) and reports damage.
+  Status apply_delta(std::span<const uint8_t> payload);
+
+  // Incremented by each integrate, initialise_free_sphere and apply_delta.
+  uint64_t version() const;
+
+  // Point queries (p_W in metres).
+  Occupancy occupancy(const Eigen::Vector3f& p_W) const;
+  float log_odds(const Eigen::Vector3f& p_W) const;               // 0 if never observed
+  float min_observed_distance(const Eigen::Vector3f& p_W) const;  // +inf if never observed
+  bool observed(const Eigen::Vector3f& p_W) const;
+
+  // Whether every voxel meeting the sphere (or the swept sphere from a to b) is free. Unknown is
+  // not free. Blocks whose summary says "all free" are accepted without visiting voxels.
+  bool is_sphere_free(const Eigen::Vector3f& centre_W, float radius) const;
+  bool is_segment_free(const Eigen::Vector3f& a_W, const Eigen::Vector3f& b_W, float radius) const;
+
+  // One cell crossed by a ray: [t_enter, t_exit) in metres along the unit direction, at the
+  // level the map stores it (0 voxel, 3 block: a coarse or unallocated block is one segment).
+  struct RaySegment {
+    float t_enter, t_exit;
+    float log_odds;
+    Occupancy state;
+    float min_distance;
+    int level;
+  };
+  // Visits every cell the ray from origin_W along dir_W (normalised internally) crosses up to
+  // max_dist, in order; `visit` returns false to stop.
+  void march(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float max_dist,
+             const std::function<bool(const RaySegment&)>& visit) const;
+
+  // Planar depth of the first occupied cell along each pixel's ray (up to camera.d_max), 0 where
+  // there is none.
+  Image<float> render_depth(const PinholeCamera& camera, const Eigen::Isometry3f& T_WC) const;
+
+  // Free plus occupied volume (m^3) of the voxels whose centres lie inside `bounds`.
+  double explored_volume(const Eigen::AlignedBox3f& bounds) const;
+
+  // Frontier voxels (free with an unknown face neighbour), as voxel keys floor(p_W / r), sorted
+  // lexicographically (x, then y, then z). Maintained incrementally by every change.
+  const std::vector<Eigen::Vector3i>& frontiers() const;
+  size_t frontier_count() const;
+  Eigen::Vector3f frontier_centre(const Eigen::Vector3i& key) const;  // voxel centre, p_W
+
+  // Voxel keys and centres.
+  Eigen::Vector3i voxel_key(const Eigen::Vector3f& p_W) const;
+  Eigen::Vector3f voxel_centre(const Eigen::Vector3i& key) const;
+
+  // Every stored cell of every allocated block in a deterministic order (blocks by key, voxels
+  // by index), including unobserved voxels of fine blocks; coarse blocks never observed are
+  // skipped. For OctoMap export (viewer-export), metrics and tests.
+  void for_each_leaf(const std::function<void(const Leaf&)>& visit) const;
+
+  size_t block_count() const;
+  size_t fine_block_count() const;
+  size_t memory_bytes() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,315 @@
+// Planner and export queries of the background map (paper IV-A, IV-D).
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numeric>
+
+#include "pipeline/mapping/occupancy_internal.hpp"
+
+namespace semexp::pipeline {
+
+using namespace occupancy_detail;
+
+namespace {
+
+float box_distance2(const Eigen::Vector3f& p, const Eigen::Vector3f& lo,
+                    const Eigen::Vector3f& hi) {
+  const Eigen::Vector3f d = (lo - p).cwiseMax(p - hi).cwiseMax(Eigen::Vector3f::Zero());
+  return d.squaredNorm();
+}
+
+// Distance from the segment a + t (b - a), t in [0, 1], to the box: convex in t, so a golden
+// section search finds the minimum.
+float segment_box_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                           const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+  const Eigen::Vector3f ab = b - a;
+  auto f = [&](float t) { return box_distance2(a + ab * t, lo, hi); };
+  float l = 0.0f, r = 1.0f;
+  constexpr float kG = 0.6180339887f;
+  float m1 = r - kG * (r - l), m2 = l + kG * (r - l);
+  float f1 = f(m1), f2 = f(m2);
+  for (int it = 0; it < 40 && r - l > 1e-6f; ++it) {
+    if (f1 < f2) {
+      r = m2;
+      m2 = m1;
+      f2 = f1;
+      m1 = r - kG * (r - l);
+      f1 = f(m1);
+    } else {
+      l = m1;
+      m1 = m2;
+      f1 = f2;
+      m2 = l + kG * (r - l);
+      f2 = f(m2);
+    }
+  }
+  return std::sqrt(std::min({f1, f2, f(0.0f), f(1.0f)}));
+}
+
+float point_segment_distance(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
+                             const Eigen::Vector3f& b) {
+  const Eigen::Vector3f ab = b - a;
+  const float l2 = ab.squaredNorm();
+  const float t = l2 > 0.0f ? std::clamp((p - a).dot(ab) / l2, 0.0f, 1.0f) : 0.0f;
+  return (a + ab * t - p).norm();
+}
+
+}  // namespace
+
+bool OccupancyMap::is_sphere_free(const Eigen::Vector3f& c, float radius) const {
+  const Impl& m = *impl_;
+  if (!c.allFinite() || !(radius >= 0.0f)) return false;
+  const float res = m.res;
+  const Eigen::Vector3i v0 = m.voxel_key(c - Eigen::Vector3f::Constant(radius));
+  const Eigen::Vector3i v1 = m.voxel_key(c + Eigen::Vector3f::Constant(radius));
+  const float r2 = radius * radius;
+  for (int bx = v0.x() >> 3; bx <= v1.x() >> 3; ++bx)
+    for (int by = v0.y() >> 3; by <= v1.y() >> 3; ++by)
+      for (int bz = v0.z() >> 3; bz <= v1.z() >> 3; ++bz) {
+        const Eigen::Vector3i bk(bx, by, bz);
+        const Eigen::Vector3f blo = bk.cast<float>() * m.block_size;
+        if (box_distance2(c, blo, blo + Eigen::Vector3f::Constant(m.block_size)) > r2) continue;
+        const uint32_t bi = m.find_block(bk);
+        if (bi == BlockHash::kNone) return false;
+        const Block& b = m.blocks[bi];
+        if (b.all_free) continue;
+        if (b.slab < 0) return false;  // coarse and not free: every voxel is the same
+        const Voxel* vox = m.fine(b);
+        const Eigen::Vector3i lo = (v0 - bk * 8).cwiseMax(0), hi = (v1 - bk * 8).cwiseMin(7);
+        for (int z = lo.z(); z <= hi.z(); ++z)
+          for (int y = lo.y(); y <= hi.y(); ++y)
+            for (int x = lo.x(); x <= hi.x(); ++x) {
+              const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+              if (box_distance2(c, vlo, vlo + Eigen::Vector3f::Constant(res)) > r2) continue;
+              if (!m.is_free(vox[voxel_index(x, y, z)])) return false;
+            }
+      }
+  return true;
+}
+
+bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                   float radius) const {
+  const Impl& m = *impl_;
+  if (!a.allFinite() || !b.allFinite() || !(radius >= 0.0f)) return false;
+  const float res = m.res;
+  const Eigen::Vector3f lo = a.cwiseMin(b) - Eigen::Vector3f::Constant(radius);
+  const Eigen::Vector3f hi = a.cwiseMax(b) + Eigen::Vector3f::Constant(radius);
+  const Eigen::Vector3i v0 = m.voxel_key(lo), v1 = m.voxel_key(hi);
+  const float block_half_diag = 0.5f * std::sqrt(3.0f) * m.block_size;
+  const float voxel_half_diag = 0.5f * std::sqrt(3.0f) * res;
+  for (int bx = v0.x() >> 3; bx <= v1.x() >> 3; ++bx)
+    for (int by = v0.y() >> 3; by <= v1.y() >> 3; ++by)
+      for (int bz = v0.z() >> 3; bz <= v1.z() >> 3; ++bz) {
+        const Eigen::Vector3i bk(bx, by, bz);
+        const Eigen::Vector3f blo = bk.cast<float>() * m.block_size;
+        const Eigen::Vector3f bc = blo + Eigen::Vector3f::Constant(0.5f * m.block_size);
+        if (point_segment_distance(bc, a, b) > radius + block_half_diag) continue;
+        const uint32_t bi = m.find_block(bk);
+        const Block* blk = bi == BlockHash::kNone ? nullptr : &m.blocks[bi];
+        if (blk && blk->all_free) continue;
+        if (segment_box_distance(a, b, blo, blo + Eigen::Vector3f::Constant(m.block_size)) > radius)
+          continue;
+        if (!blk || blk->slab < 0) return false;
+        const Voxel* vox = m.fine(*blk);
+        for (int z = 0; z < 8; ++z)
+          for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) {
+              if (m.is_free(vox[voxel_index(x, y, z)])) continue;
+              const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+              const Eigen::Vector3f vc = vlo + Eigen::Vector3f::Constant(0.5f * res);
+              const float dc = point_segment_distance(vc, a, b);
+              if (dc > radius + voxel_half_diag) continue;
+              if (dc <= radius) return false;
+              if (segment_box_distance(a, b, vlo, vlo + Eigen::Vector3f::Constant(res)) <= radius)
+                return false;
+            }
+      }
+  return true;
+}
+
+namespace {
+
+// Amanatides-Woo traversal of a grid of cell size `cell` from t0 to t1 along o + t d; calls
+// f(cell index, t_enter, t_exit) and stops when f returns false. Returns false if stopped.
+template <typename F>
+bool dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t0, float t1,
+         const Eigen::Vector3i& clamp_lo, const Eigen::Vector3i& clamp_hi, F&& f) {
+  const Eigen::Vector3f p = o + d * t0;
+  Eigen::Vector3i c = (p / cell).array().floor().cast<int>();
+  c = c.cwiseMax(clamp_lo).cwiseMin(clamp_hi);
+  Eigen::Vector3i step;
+  Eigen::Vector3f tmax, tdelta;
+  for (int k = 0; k < 3; ++k) {
+    if (d[k] > 0.0f) {
+      step[k] = 1;
+      tmax[k] = (float(c[k] + 1) * cell - o[k]) / d[k];
+      tdelta[k] = cell / d[k];
+    } else if (d[k] < 0.0f) {
+      step[k] = -1;
+      tmax[k] = (float(c[k]) * cell - o[k]) / d[k];
+      tdelta[k] = -cell / d[k];
+    } else {
+      step[k] = 0;
+      tmax[k] = std::numeric_limits<float>::infinity();
+      tdelta[k] = std::numeric_limits<float>::infinity();
+    }
+  }
+  float t = t0;
+  while (t < t1) {
+    int k = 0;
+    if (tmax[1] < tmax[k]) k = 1;
+    if (tmax[2] < tmax[k]) k = 2;
+    const float te = std::min(std::max(tmax[k], t), t1);
+    if (!f(c, t, te)) return false;
+    t = te;
+    c[k] += step[k];
+    tmax[k] += tdelta[k];
+    if (c[k] < clamp_lo[k] || c[k] > clamp_hi[k]) break;
+  }
+  return true;
+}
+
+}  // namespace
+
+template <typename F>
+static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
+                       const Eigen::Vector3f& d, float max_dist, F&& visit) {
+  using Seg = OccupancyMap::RaySegment;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const Eigen::Vector3i big = Eigen::Vector3i::Constant(kBlockCoordOffset - 2);
+  dda(o, d, m.block_size, 0.0f, max_dist, -big, big,
+      [&](const Eigen::Vector3i& bk, float te, float tx) {
+        const uint32_t bi = m.find_block(bk);
+        if (bi == BlockHash::kNone) return visit(Seg{te, tx, 0.0f, Occupancy::kUnknown, kInf, 3});
+        const Block& b = m.blocks[bi];
+        if (b.slab < 0)
+          return visit(Seg{te, tx, float(b.coarse.lo) * kLogOddsScale, m.state(b.coarse),
+                           dist_metres(b.coarse.dist), 3});
+        const Voxel* vox = m.fine(b);
+        const Eigen::Vector3i vlo = bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
+        return dda(
+            o, d, m.res, te, tx, vlo, vhi, [&](const Eigen::Vector3i& vk, float a, float bb) {
+              const Voxel& v = vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
+              return visit(
+                  Seg{a, bb, float(v.lo) * kLogOddsScale, m.state(v), dist_metres(v.dist), 0});
+            });
+      });
+}
+
+void OccupancyMap::march(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
+                         float max_dist,
+                         const std::function<bool(const RaySegment&)>& visit) const {
+  const float n = dir_W.norm();
+  if (!(n > 0.0f) || !origin_W.allFinite() || !std::isfinite(max_dist) || !(max_dist > 0.0f))
+    return;
+  march_impl(*impl_, origin_W, dir_W / n, max_dist, visit);
+}
+
+Image<float> OccupancyMap::render_depth(const PinholeCamera& cam,
+                                        const Eigen::Isometry3f& T_WC) const {
+  Image<float> out(std::max(cam.width, 0), std::max(cam.height, 0), 0.0f);
+  const Eigen::Matrix3f R = T_WC.linear();
+  const Eigen::Vector3f o = T_WC.translation();
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x) {
+      const Eigen::Vector3f ray = cam.ray_C(float(x), float(y));
+      const float n = ray.norm();
+      const Eigen::Vector3f d = R * ray / n;
+      float hit = 0.0f;
+      march_impl(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s) {
+        if (s.state == Occupancy::kOccupied) {
+          hit = s.t_enter / n;
+          return false;
+        }
+        return true;
+      });
+      out.at(x, y) = hit;
+    }
+  return out;
+}
+
+double OccupancyMap::explored_volume(const Eigen::AlignedBox3f& bounds) const {
+  const Impl& m = *impl_;
+  if (bounds.isEmpty()) return 0.0;
+  // Voxel keys whose centres lie inside the bounds: ceil(min / r - 0.5) .. floor(max / r - 0.5).
+  const Eigen::Vector3i k0 =
+      (bounds.min() * m.inv_res - Eigen::Vector3f::Constant(0.5f)).array().ceil().cast<int>();
+  const Eigen::Vector3i k1 =
+      (bounds.max() * m.inv_res - Eigen::Vector3f::Constant(0.5f)).array().floor().cast<int>();
+  uint64_t count = 0;
+  for (const Block& b : m.blocks) {
+    if (!b.any_observed) continue;
+    const Eigen::Vector3i lo = (k0 - b.key * 8).cwiseMax(0), hi = (k1 - b.key * 8).cwiseMin(7);
+    if ((lo.array() > hi.array()).any()) continue;
+    if (b.slab < 0) {
+      if (m.state(b.coarse) != Occupancy::kUnknown)
+        count += uint64_t(hi.x() - lo.x() + 1) * uint64_t(hi.y() - lo.y() + 1) *
+                 uint64_t(hi.z() - lo.z() + 1);
+      continue;
+    }
+    const Voxel* vox = m.fine(b);
+    for (int z = lo.z(); z <= hi.z(); ++z)
+      for (int y = lo.y(); y <= hi.y(); ++y)
+        for (int x = lo.x(); x <= hi.x(); ++x)
+          count += m.state(vox[voxel_index(x, y, z)]) != Occupancy::kUnknown;
+  }
+  return double(count) * double(m.res) * double(m.res) * double(m.res);
+}
+
+const std::vector<Eigen::Vector3i>& OccupancyMap::frontiers() const {
+  const Impl& m = *impl_;
+  if (!m.frontier_cache_valid) {
+    m.frontier_cache.clear();
+    m.frontier_cache.reserve(m.frontier_total);
+    for (const Block& b : m.blocks) {
+      for (int z = 0; z < 8; ++z) {
+        uint64_t w = b.frontier[z];
+        while (w) {
+          const int i = std::countr_zero(w);
+          w &= w - 1;
+          m.frontier_cache.push_back(b.key * 8 + Eigen::Vector3i(i & 7, i >> 3, z));
+        }
+      }
+    }
+    std::sort(m.frontier_cache.begin(), m.frontier_cache.end(),
+              [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+                return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+              });
+    m.frontier_cache_valid = true;
+  }
+  return m.frontier_cache;
+}
+
+size_t OccupancyMap::frontier_count() const { return impl_->frontier_total; }
+
+void OccupancyMap::for_each_leaf(const std::function<void(const Leaf&)>& visit) const {
+  const Impl& m = *impl_;
+  std::vector<uint32_t> order(m.blocks.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    const Eigen::Vector3i& ka = m.blocks[a].key;
+    const Eigen::Vector3i& kb = m.blocks[b].key;
+    return std::lexicographical_compare(ka.data(), ka.data() + 3, kb.data(), kb.data() + 3);
+  });
+  auto leaf = [&](const Voxel& v, const Eigen::Vector3f& c, float size, int level) {
+    visit(Leaf{c, size, float(v.lo) * kLogOddsScale, v.rgb, v.weight(), dist_metres(v.dist),
+               v.observed(), level});
+  };
+  for (uint32_t bi : order) {
+    const Block& b = m.blocks[bi];
+    if (b.slab < 0) {
+      if (!b.coarse.observed()) continue;
+      leaf(b.coarse, (b.key.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.block_size,
+           m.block_size, 3);
+      continue;
+    }
+    const Voxel* vox = m.fine(b);
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      const Eigen::Vector3i k = b.key * 8 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+      leaf(vox[i], voxel_centre(k), m.res, 0);
+    }
+  }
+}
+
+}  // namespace semexp::pipeline
