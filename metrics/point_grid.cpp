@@ -1,0 +1,99 @@
+#include "metrics/point_grid.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numeric>
+
+namespace semexp::metrics {
+namespace {
+// 21 bits per axis, offset so that negative cells map to positive values. With cells of 1 cm
+// this spans +-10 km; coordinates beyond wrap around, which only costs a wasted candidate
+// (every candidate is checked by its exact distance).
+constexpr int64_t kAxisBits = 21;
+constexpr int64_t kAxisMask = (int64_t(1) << kAxisBits) - 1;
+constexpr int64_t kAxisOffset = int64_t(1) << (kAxisBits - 1);
+}  // namespace
+
+uint64_t PointGrid::key(int64_t x, int64_t y, int64_t z) const {
+  return (uint64_t((x + kAxisOffset) & kAxisMask) << (2 * kAxisBits)) |
+         (uint64_t((y + kAxisOffset) & kAxisMask) << kAxisBits) |
+         uint64_t((z + kAxisOffset) & kAxisMask);
+}
+
+PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
+    : radius_(radius), inv_cell_(1.0f / radius) {
+  assert(radius > 0);
+  const size_t n = points_W.size();
+  std::vector<uint64_t> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f c = (points_W[i] * inv_cell_).array().floor();
+    keys[i] = key(int64_t(c.x()), int64_t(c.y()), int64_t(c.z()));
+  }
+  index_.resize(n);
+  std::iota(index_.begin(), index_.end(), 0u);
+  std::stable_sort(index_.begin(), index_.end(),
+                   [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  points_.resize(n);
+  for (size_t k = 0; k < n; ++k) points_[k] = points_W[index_[k]];
+  cells_.reserve(n / 2 + 1);
+  for (size_t k = 0; k < n;) {
+    size_t e = k + 1;
+    while (e < n && keys[index_[e]] == keys[index_[k]]) ++e;
+    cells_.emplace(keys[index_[k]], std::make_pair(uint32_t(k), uint32_t(e)));
+    k = e;
+  }
+}
+
+template <typename F>
+void PointGrid::for_each_within(const Eigen::Vector3f& q_W, F&& f) const {
+  const Eigen::Vector3f c = (q_W * inv_cell_).array().floor();
+  const int64_t cx = int64_t(c.x()), cy = int64_t(c.y()), cz = int64_t(c.z());
+  const float r2 = radius_ * radius_;
+  for (int64_t dx = -1; dx <= 1; ++dx) {
+    for (int64_t dy = -1; dy <= 1; ++dy) {
+      for (int64_t dz = -1; dz <= 1; ++dz) {
+        const auto it = cells_.find(key(cx + dx, cy + dy, cz + dz));
+        if (it == cells_.end()) continue;
+        for (uint32_t k = it->second.first; k < it->second.second; ++k) {
+          const float d2 = (points_[k] - q_W).squaredNorm();
+          if (d2 <= r2 && !f(k, d2)) return;
+        }
+      }
+    }
+  }
+}
+
+bool PointGrid::any_within(const Eigen::Vector3f& q_W) const {
+  bool found = false;
+  for_each_within(q_W, [&](uint32_t, float) {
+    found = true;
+    return false;
+  });
+  return found;
+}
+
+int64_t PointGrid::nearest_within(const Eigen::Vector3f& q_W) const {
+  int64_t best = -1;
+  float best_d2 = std::numeric_limits<float>::infinity();
+  for_each_within(q_W, [&](uint32_t k, float d2) {
+    const int64_t i = index_[k];
+    if (d2 < best_d2 || (d2 == best_d2 && i < best)) {
+      best_d2 = d2;
+      best = i;
+    }
+    return true;
+  });
+  return best;
+}
+
+float PointGrid::min_value_within(const Eigen::Vector3f& q_W, std::span<const float> values) const {
+  float best = std::numeric_limits<float>::infinity();
+  for_each_within(q_W, [&](uint32_t k, float) {
+    best = std::min(best, values[index_[k]]);
+    return true;
+  });
+  return best;
+}
+
+}  // namespace semexp::metrics
