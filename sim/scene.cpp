@@ -1,0 +1,142 @@
+#include "sim/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+namespace semexp::sim {
+
+Result<Scene> Scene::create(SceneData data, const std::string& label) {
+  auto fail = [&](const std::string& what) {
+    return Status(ErrorCode::kBadInput, label + ": " + what);
+  };
+  const size_t nv = data.vertices.size();
+  if (data.faces.empty() || nv == 0) {
+    return fail("empty scene (" + std::to_string(nv) + " vertices, " +
+                std::to_string(data.faces.size()) + " faces)");
+  }
+  if (!data.face_instance.empty() && data.face_instance.size() != data.faces.size()) {
+    return fail("face instance count " + std::to_string(data.face_instance.size()) +
+                " differs from face count " + std::to_string(data.faces.size()));
+  }
+  if (!data.vertex_colors.empty() && data.vertex_colors.size() != nv) {
+    return fail("vertex colour count " + std::to_string(data.vertex_colors.size()) +
+                " differs from vertex count " + std::to_string(nv));
+  }
+  for (size_t i = 0; i < nv; ++i) {
+    if (!data.vertices[i].allFinite()) {
+      return fail("vertex " + std::to_string(i) + ": non-finite coordinate (NaN or inf)");
+    }
+  }
+  std::sort(data.instances.begin(), data.instances.end(),
+            [](const Instance& a, const Instance& b) { return a.id < b.id; });
+  for (size_t i = 0; i < data.instances.size(); ++i) {
+    if (data.instances[i].id == kNoInstance) {
+      return fail("instance '" + data.instances[i].name + "': reserved id " +
+                  std::to_string(kNoInstance));
+    }
+    if (i > 0 && data.instances[i].id == data.instances[i - 1].id) {
+      return fail("duplicate instance id " + std::to_string(data.instances[i].id));
+    }
+    data.instances[i].aabb.setEmpty();
+    data.instances[i].num_faces = 0;
+  }
+
+  Scene s;
+  s.name_ = std::move(data.name);
+  s.checksum_ = std::move(data.checksum);
+  s.instances_ = std::move(data.instances);
+  s.faces_.reserve(data.faces.size());
+  s.face_instance_.reserve(data.faces.size());
+  s.bounds_.setEmpty();
+  for (size_t f = 0; f < data.faces.size(); ++f) {
+    const auto& tri = data.faces[f];
+    for (int k = 0; k < 3; ++k) {
+      if (tri[k] >= nv) {
+        return fail("face " + std::to_string(f) + ": vertex index " + std::to_string(tri[k]) +
+                    " out of range (" + std::to_string(nv) + " vertices)");
+      }
+    }
+    const uint32_t id = data.face_instance.empty() ? kNoInstance : data.face_instance[f];
+    Instance* inst = nullptr;
+    if (id != kNoInstance) {
+      auto it = std::lower_bound(s.instances_.begin(), s.instances_.end(), id,
+                                 [](const Instance& a, uint32_t v) { return a.id < v; });
+      if (it == s.instances_.end() || it->id != id) {
+        return fail("face " + std::to_string(f) + ": instance id " + std::to_string(id) +
+                    " not in the instance table");
+      }
+      inst = &*it;
+    }
+    const Eigen::Vector3d a = data.vertices[tri[0]].cast<double>();
+    const Eigen::Vector3d b = data.vertices[tri[1]].cast<double>();
+    const Eigen::Vector3d c = data.vertices[tri[2]].cast<double>();
+    const bool repeated = tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2];
+    if (repeated || (b - a).cross(c - a).squaredNorm() == 0.0) {
+      ++s.skipped_degenerate_;
+      continue;
+    }
+    s.faces_.push_back(tri);
+    s.face_instance_.push_back(id);
+    for (int k = 0; k < 3; ++k) {
+      s.bounds_.extend(data.vertices[tri[k]]);
+      if (inst) inst->aabb.extend(data.vertices[tri[k]]);
+    }
+    if (inst) ++inst->num_faces;
+  }
+  if (s.faces_.empty()) {
+    return fail("empty scene: all " + std::to_string(data.faces.size()) + " faces are degenerate");
+  }
+  s.vertices_ = std::move(data.vertices);
+  s.vertex_colors_ = std::move(data.vertex_colors);
+  if (s.vertex_colors_.empty()) s.vertex_colors_.assign(nv, {180, 180, 180});
+  return s;
+}
+
+const Instance* Scene::instance(uint32_t id) const {
+  auto it = std::lower_bound(instances_.begin(), instances_.end(), id,
+                             [](const Instance& a, uint32_t v) { return a.id < v; });
+  return it != instances_.end() && it->id == id ? &*it : nullptr;
+}
+
+const std::string& Scene::face_class(uint32_t face) const {
+  static const std::string kNone;
+  if (face >= face_instance_.size()) return kNone;
+  const Instance* inst = instance(face_instance_[face]);
+  return inst ? inst->class_name : kNone;
+}
+
+const std::vector<std::string>& known_classes() {
+  static const std::vector<std::string> kClasses = {
+      // The bundled AWS house's categories.
+      "other", "decor", "structure", "chair", "cabinet", "table", "tv", "bed", "electronics",
+      "sofa",
+      // Matterport3D mpcat40.
+      "void", "wall", "floor", "door", "picture", "cushion", "window", "curtain",
+      "chest_of_drawers", "plant", "sink", "stairs", "ceiling", "toilet", "stool", "towel",
+      "mirror", "tv_monitor", "shower", "column", "bathtub", "counter", "fireplace", "lighting",
+      "beam", "railing", "shelving", "blinds", "gym_equipment", "seating", "board_panel",
+      "furniture", "appliances", "clothes", "objects", "misc", "unlabeled",
+      // Extra classes of the default name patterns.
+      "glass", "lamp"};
+  return kClasses;
+}
+
+const std::vector<std::pair<std::string, std::string>>& default_name_patterns() {
+  static const std::vector<std::pair<std::string, std::string>> kPatterns = {
+      {"chair", "chair"},   {"stool", "chair"},     {"sofa", "sofa"},       {"couch", "sofa"},
+      {"table", "table"},   {"desk", "table"},      {"bed", "bed"},         {"cabinet", "cabinet"},
+      {"shelf", "cabinet"}, {"tv", "tv"},           {"monitor", "tv"},      {"window", "window"},
+      {"glass", "glass"},   {"mirror", "mirror"},   {"door", "door"},       {"wall", "wall"},
+      {"floor", "floor"},   {"ceiling", "ceiling"}, {"lamp", "lamp"},       {"light", "lamp"},
+      {"plant", "plant"},   {"picture", "picture"}, {"portrait", "picture"}};
+  return kPatterns;
+}
+
+std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene) {
+  std::map<std::string, uint32_t> counts;
+  for (const auto& i : scene.instances()) ++counts[i.class_name];
+  return {counts.begin(), counts.end()};
+}
+
+}  // namespace semexp::sim

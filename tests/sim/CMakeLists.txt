@@ -1,0 +1,1 @@
+semexp_test(NAME test_sim LIBS semexp_sim)
