@@ -113,6 +113,27 @@ class ConfigReader {
     read_value(child, join(key), value);
   }
 
+  // An enumeration spelt by name: names[i] is the spelling of values[i].
+  template <typename E>
+  void choice(const char* key, E& value, const std::vector<std::pair<std::string, E>>& names) {
+    if (!status_.is_ok() || !node_ || node_.IsNull()) return;
+    seen_.insert(key);
+    const YAML::Node child = node_[key];
+    if (!child) return;
+    std::string text;
+    std::string why;
+    if (!detail::read_scalar(child, text, why)) return fail(child, why, join(key));
+    std::string options;
+    for (const auto& [name, v] : names) {
+      if (name == text) {
+        value = v;
+        return;
+      }
+      options += (options.empty() ? "" : ", ") + name;
+    }
+    fail(child, "'" + text + "' is not one of " + options, join(key));
+  }
+
   // A nested struct with its own describe().
   template <typename T>
   void section(const char* key, T& value) {
@@ -225,6 +246,18 @@ class ConfigWriter {
   void field(const char* key, const T& value) {
     out_ << YAML::Key << key << YAML::Value;
     write_value(value);
+  }
+
+  template <typename E>
+  void choice(const char* key, const E& value,
+              const std::vector<std::pair<std::string, E>>& names) {
+    for (const auto& [name, v] : names) {
+      if (v == value) {
+        out_ << YAML::Key << key << YAML::Value << name;
+        return;
+      }
+    }
+    out_ << YAML::Key << key << YAML::Value << "(unnamed)";
   }
 
   template <typename T>

@@ -94,3 +94,29 @@ TEST(ConfigBinding, RejectsWrongTypes) {
 
 }  // namespace
 }  // namespace semexp::config
+
+namespace semexp::config {
+namespace {
+
+enum class Mode { kA, kB };
+struct WithEnum {
+  Mode mode = Mode::kA;
+};
+template <class V>
+void describe(V& v, WithEnum& c) {
+  v.choice("mode", c.mode,
+           std::vector<std::pair<std::string, Mode>>{{"a", Mode::kA}, {"b", Mode::kB}});
+}
+
+TEST(ConfigBinding, ReadsAndWritesEnumerationsByName) {
+  WithEnum c;
+  ASSERT_TRUE(load_yaml("mode: b", "x.yaml", c).is_ok());
+  EXPECT_EQ(c.mode, Mode::kB);
+  EXPECT_NE(to_yaml(c).find("mode: b"), std::string::npos);
+  Status s = load_yaml("mode: c", "x.yaml", c);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("'c' is not one of a, b"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace semexp::config
