@@ -1,0 +1,107 @@
+#include "metrics/metrics_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace semexp::metrics {
+namespace {
+
+RunMetrics sample_run() {
+  RunMetrics m;
+  m.run = {"aws_small_house",         "semantic",     3,
+           R"({"planner":{"n":20}})", "semexp 0.1.0", std::string(64, 'a'),
+           "runs/semantic-3.mcap"};
+  for (const char* k : kRequiredFinalKeys) m.final_values.emplace_back(k, 0.5);
+  m.final_values[3].second = std::numeric_limits<double>::quiet_NaN();
+  const std::pair<std::string, double> row0[] = {{"objects_found", 0.0}};
+  const std::pair<std::string, double> row1[] = {{"objects_found", 0.25}};
+  m.series.append(0.0, row0);
+  m.series.append(1.5, row1);
+  return m;
+}
+
+TEST(MetricsFile, RoundTrip) {
+  const RunMetrics m = sample_run();
+  const std::string text = to_metrics_json(m);
+  auto back = parse_metrics_json(text, "m.json");
+  ASSERT_TRUE(back) << back.status().message();
+  EXPECT_EQ(back->run.scene, "aws_small_house");
+  EXPECT_EQ(back->run.seed, 3u);
+  EXPECT_EQ(back->run.config, R"({"planner":{"n":20}})");
+  EXPECT_EQ(back->run.log, "runs/semantic-3.mcap");
+  ASSERT_EQ(back->final_values.size(), 9u);
+  EXPECT_EQ(back->final_values[0].first, "explored_volume_m3");
+  EXPECT_TRUE(std::isnan(back->final_value("accuracy_bg_m")));  // null
+  EXPECT_DOUBLE_EQ(back->final_value("objects_found"), 0.5);
+  EXPECT_EQ(back->series.time_s, (std::vector<double>{0.0, 1.5}));
+  EXPECT_EQ(back->series.values.at("objects_found"), (std::vector<double>{0.0, 0.25}));
+  EXPECT_EQ(to_metrics_json(*back), text);
+  EXPECT_NE(text.find("\"accuracy_bg_m\": null"), std::string::npos);
+  EXPECT_NE(text.find("\"schema\": \"semexp.metrics/1\""), std::string::npos);
+}
+
+TEST(MetricsFile, NonJsonConfigIsKeptAsText) {
+  RunMetrics m = sample_run();
+  m.run.config = "planner:\n  n: 20\n";
+  auto back = parse_metrics_json(to_metrics_json(m), "m.json");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->run.config, m.run.config);
+}
+
+TEST(MetricsFile, RejectsBadInputNamingTheKey) {
+  const std::string good = to_metrics_json(sample_run());
+  auto expect_error = [](const std::string& text, const std::string& what) {
+    auto r = parse_metrics_json(text, "x.json");
+    ASSERT_FALSE(r) << what;
+    EXPECT_EQ(r.status().code(), ErrorCode::kBadInput);
+    EXPECT_NE(r.status().message().find(what), std::string::npos) << r.status().message();
+  };
+  expect_error("{", "x.json: not valid JSON");
+  expect_error("[]", "not a JSON object");
+  expect_error(R"({"schema":"semexp.metrics/9"})", "is not semexp.metrics/1");
+  std::string s = good;
+  s.replace(s.find("\"completeness_obj\""), 18, "\"completeness_xxx\"");
+  expect_error(s, "final.completeness_obj is missing");
+  s = good;
+  s.replace(s.find("\"seed\": 3"), 9, "\"seed\": -3");
+  expect_error(s, "run.seed");
+  s = good;
+  s.replace(s.find("0.25"), 4, "\"a\" ");
+  expect_error(s, "series.objects_found[1] is not a number");
+  s = good;
+  s.replace(s.find("1.5"), 3, "-1 ");
+  expect_error(s, "time_s[1] goes back in time");
+  s = good;
+  s.replace(s.find("0.25"), 4, "0   ,7");
+  expect_error(s, "series objects_found has 3 values for 2 times");
+}
+
+TEST(MetricsFile, FilesAndDiscovery) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(SEMEXP_BINARY_DIR) / "test_metrics_files";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "b" / "run2");
+  fs::create_directories(dir / "a");
+  ASSERT_TRUE(write_metrics_file(dir / "b" / "run2" / "metrics.json", sample_run()));
+  ASSERT_TRUE(write_metrics_file(dir / "a" / "metrics.json", sample_run()));
+  std::ofstream(dir / "a" / "other.json") << "{}";
+  auto found = find_metrics_files({dir});
+  ASSERT_TRUE(found) << found.status().message();
+  ASSERT_EQ(found->size(), 2u);
+  EXPECT_EQ((*found)[0], dir / "a" / "metrics.json");
+  auto r = read_metrics_file((*found)[1]);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_EQ(r->run.method, "semantic");
+  auto missing = find_metrics_files({dir / "nope"});
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.status().code(), ErrorCode::kNotFound);
+  fs::create_directories(dir / "empty");
+  EXPECT_FALSE(find_metrics_files({dir / "empty"}));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace semexp::metrics
