@@ -1,0 +1,40 @@
+#pragma once
+// glTF 2.0 binary (GLB) written by hand: one node per GlbNode, one mesh primitive per Drawable
+// (TRIANGLES, LINES or LINE_STRIP), POSITION (with min/max), NORMAL for triangles, COLOR_0 and
+// uint32 indices; a JSON chunk padded with spaces and a BIN chunk padded with zeros to 4 bytes.
+// Node names carry the layer, instance id and sanitised class; `extras` carry the raw values.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/result.hpp"
+#include "viewer-export/geometry.hpp"
+
+namespace semexp::viewer_export {
+
+enum class GlbColourEncoding {
+  kUnsignedByte,  // VEC4 normalized unsigned bytes (alpha 255): 4 bytes a vertex
+  kFloat,         // VEC3 floats in [0, 1]
+};
+
+struct GlbOptions {
+  GlbColourEncoding colours = GlbColourEncoding::kUnsignedByte;
+  bool normals = true;  // NORMAL for primitives with triangles
+};
+
+struct GlbNode {
+  std::string name;  // used as given (callers pass sanitised names)
+  std::string layer;
+  std::optional<uint32_t> instance_id;
+  std::string class_name;  // untrusted; JSON-escaped into extras, invalid UTF-8 replaced
+  std::vector<Drawable> drawables;
+};
+
+// The GLB bytes. Fails (kBadInput, naming the node) on inconsistent drawables; nodes without
+// geometry are written as empty nodes.
+Result<std::vector<uint8_t>> encode_glb(const std::vector<GlbNode>& nodes,
+                                        const GlbOptions& options = {});
+
+}  // namespace semexp::viewer_export
