@@ -1,0 +1,1 @@
+semexp_test(NAME test_log LIBS semexp_log nlohmann_json::nlohmann_json)
