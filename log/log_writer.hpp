@@ -43,7 +43,8 @@ struct LogWriterOptions {
 struct RunHeader {
   std::string writer_version = log::writer_version();
   std::string build = log::build_description();
-  std::string config_yaml;  // the resolved configuration
+  std::string config_yaml;           // the resolved configuration of the run
+  std::string pipeline_config_yaml;  // the pipeline's, for replay
   uint64_t seed = 0;
   std::string method;        // "semantic" or "classic"
   std::string scene_name;    // ground-truth scene (simulated runs)

@@ -11,6 +11,7 @@ semexp::RunInfo to_run_info(const RunHeader& header) {
   info.set_writer_version(header.writer_version);
   info.set_build(header.build);
   info.set_config_yaml(header.config_yaml);
+  info.set_pipeline_config_yaml(header.pipeline_config_yaml);
   info.set_seed(header.seed);
   info.set_method(header.method);
   info.set_scene_name(header.scene_name);

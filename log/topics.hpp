@@ -21,6 +21,8 @@ inline constexpr std::string_view kTopicTf = "/tf";
 // semexp.MapDelta.
 inline constexpr std::string_view kTopicBackgroundDelta = "/map/background/delta";
 inline constexpr std::string_view kTopicObjectsDelta = "/map/objects/delta";
+// semexp.MapDelta of kind KIND_HISTORY: the invalid-depth history's changes (paper IV-C).
+inline constexpr std::string_view kTopicHistoryDelta = "/map/history/delta";
 // semexp.Candidates, semexp.Plan, semexp.GainImages.
 inline constexpr std::string_view kTopicCandidates = "/planner/candidates";
 inline constexpr std::string_view kTopicPlan = "/planner/plan";

@@ -1,0 +1,109 @@
+// semexp import tum: a TUM RGB-D sequence becomes a log (inputs, integrations, map deltas).
+#include <CLI/CLI.hpp>
+
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/verb.hpp"
+#include "pipeline/config_yaml.hpp"
+#include "recorder/tum_import.hpp"
+
+namespace semexp::cli {
+namespace {
+
+struct ImportArgs {
+  std::string dir, output, masks, mask_classes, pipeline_config;
+  double depth_scale = 5000.0;
+  int width = 320, height = 240;
+  float fx = 262.5f, fy = 262.5f, cx = 159.5f, cy = 119.5f;
+};
+
+int run_import(const ImportArgs& a) {
+  recorder::TumImportOptions o;
+  o.sequence.depth_scale = a.depth_scale;
+  o.sequence.masks_dir = a.masks;
+  pipeline::PipelineConfig base;
+  base.camera.width = a.width;
+  base.camera.height = a.height;
+  base.camera.fx = a.fx;
+  base.camera.fy = a.fy;
+  base.camera.cx = a.cx;
+  base.camera.cy = a.cy;
+  if (!a.pipeline_config.empty()) {
+    std::ifstream in(a.pipeline_config, std::ios::binary);
+    if (!in) {
+      std::cerr << "semexp import: " << a.pipeline_config << ": cannot open\n";
+      return kExitBadInput;
+    }
+    std::ostringstream text;
+    text << in.rdbuf();
+    auto c = pipeline::parse_pipeline_config(text.str(), a.pipeline_config, base);
+    if (!c) {
+      std::cerr << "semexp import: " << c.status().message() << "\n";
+      return kExitBadInput;
+    }
+    base = *c;
+  }
+  if (Status s = base.validate(); !s) {
+    std::cerr << "semexp import: " << s.message() << "\n";
+    return kExitBadInput;
+  }
+  o.pipeline = base;
+  if (!a.mask_classes.empty()) {
+    std::ifstream in(a.mask_classes);
+    if (!in) {
+      std::cerr << "semexp import: " << a.mask_classes << ": cannot open\n";
+      return kExitBadInput;
+    }
+    try {
+      const auto j = nlohmann::json::parse(in);
+      if (!j.is_object()) throw std::runtime_error("expected an object of id: class");
+      for (const auto& [k, v] : j.items()) {
+        size_t used = 0;
+        const unsigned long id = std::stoul(k, &used);
+        if (used != k.size() || id == 0 || id > 65535 || !v.is_string())
+          throw std::runtime_error("entry '" + k + "': expected an id in 1..65535 and a class");
+        o.mask_classes[uint32_t(id)] = v.get<std::string>();
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "semexp import: " << a.mask_classes << ": " << e.what() << "\n";
+      return kExitBadInput;
+    }
+  }
+  auto r = recorder::import_tum(a.dir, a.output, o);
+  if (!r) {
+    std::cerr << "semexp import: " << r.status().message() << "\n";
+    return kExitBadInput;
+  }
+  std::printf("%s: %zu frames imported (%zu without a pose dropped, %zu instance masks)\n",
+              a.output.c_str(), r->frames, r->dropped_without_pose, r->detections);
+  return kExitOk;
+}
+
+const VerbRegistrar kImport{Verb{
+    "import", "Turn a recorded dataset into a semexp log (tum: the TUM RGB-D layout)",
+    [](CLI::App& sub) -> std::function<int()> {
+      auto a = std::make_shared<ImportArgs>();
+      sub.require_subcommand(1);
+      CLI::App* tum = sub.add_subcommand("tum", "A TUM RGB-D sequence folder");
+      tum->add_option("DIR", a->dir, "Sequence folder (rgb.txt, depth.txt, groundtruth.txt)")
+          ->required();
+      tum->add_option("-o,--output", a->output, "The log to write (.mcap)")->required();
+      tum->add_option("--masks", a->masks, "Folder of instance id PNGs named like the depth");
+      tum->add_option("--mask-classes", a->mask_classes, "JSON {\"id\": \"class\"} for the masks");
+      tum->add_option("--depth-scale", a->depth_scale, "Depth PNG units per metre (TUM: 5000)");
+      tum->add_option("--width", a->width);
+      tum->add_option("--height", a->height);
+      tum->add_option("--fx", a->fx);
+      tum->add_option("--fy", a->fy);
+      tum->add_option("--cx", a->cx);
+      tum->add_option("--cy", a->cy);
+      tum->add_option("--pipeline-config", a->pipeline_config, "Pipeline YAML");
+      return [a] { return run_import(*a); };
+    }}};
+
+}  // namespace
+}  // namespace semexp::cli

@@ -1,0 +1,97 @@
+// semexp replay: re-execute a log's pipeline calls, verify them, or write a what-if log.
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/verb.hpp"
+#include "replay/replayer.hpp"
+
+namespace semexp::cli {
+namespace {
+
+struct ReplayArgs {
+  std::string file, config, output;
+  double until = -1;
+  bool verify = false, json = false;
+};
+
+int run_replay(const ReplayArgs& a) {
+  replay::ReplayOptions o;
+  o.verify = a.verify;
+  if (a.until >= 0) o.until_ns = uint64_t(std::llround(a.until * 1e9));
+  if (!a.config.empty()) {
+    std::ifstream in(a.config, std::ios::binary);
+    if (!in) {
+      std::cerr << "semexp replay: " << a.config << ": cannot open the configuration\n";
+      return kExitBadInput;
+    }
+    std::ostringstream text;
+    text << in.rdbuf();
+    o.config_yaml = text.str();
+    o.config_source = a.config;
+    if (a.output.empty()) {
+      std::cerr << "semexp replay: --config needs -o NEW.mcap (the what-if log to write)\n";
+      return kExitBadInput;
+    }
+  }
+  o.output = a.output;
+  auto r = replay::replay_log(a.file, o);
+  if (!r) {
+    std::cerr << "semexp replay: " << r.status().message() << "\n";
+    return kExitBadInput;
+  }
+  const double span = double(r->last_ns - r->first_ns) / 1e9;
+  if (a.json) {
+    nlohmann::json j{{"file", a.file},
+                     {"calls", r->calls},
+                     {"frames", r->frames},
+                     {"plans", r->plans},
+                     {"log_seconds", span},
+                     {"wall_seconds", r->wall_seconds},
+                     {"speed_x_real_time", r->speed()},
+                     {"verified", a.verify && !r->divergence}};
+    if (r->divergence) {
+      const auto& d = *r->divergence;
+      j["divergence"] = {{"time_ns", d.time_ns},         {"topic", d.topic},
+                         {"event", d.event_sequence},    {"frame_index", d.frame_index},
+                         {"field", d.field},             {"logged", d.logged},
+                         {"replayed", d.replayed}};
+    }
+    std::cout << j.dump() << "\n";
+  } else {
+    std::printf("%s: replayed %llu calls (%llu frames, %llu plans) over %.1f s of log in %.2f s: "
+                "%.1fx real time\n",
+                a.file.c_str(), static_cast<unsigned long long>(r->calls),
+                static_cast<unsigned long long>(r->frames),
+                static_cast<unsigned long long>(r->plans), span, r->wall_seconds, r->speed());
+    if (r->divergence) {
+      std::printf("%s\n", r->divergence->describe().c_str());
+    } else if (a.verify) {
+      std::printf("verified: every map delta and plan is identical to the logged one\n");
+    }
+    if (!a.output.empty()) std::printf("wrote %s\n", a.output.c_str());
+  }
+  return r->divergence ? kExitProblems : kExitOk;
+}
+
+const VerbRegistrar kReplay{Verb{
+    "replay", "Re-execute the pipeline from a log; --verify compares every output",
+    [](CLI::App& sub) -> std::function<int()> {
+      auto a = std::make_shared<ReplayArgs>();
+      sub.add_option("FILE", a->file, "The log (.mcap)")->required();
+      sub.add_flag("--verify", a->verify, "Compare every map delta and plan with the logged one");
+      sub.add_option("--until", a->until, "Stop after this log time, seconds");
+      sub.add_option("--config", a->config,
+                     "Pipeline YAML (keys of a run config's pipeline: section) for a what-if run");
+      sub.add_option("-o,--output", a->output, "Write a new log of the replayed run");
+      sub.add_flag("--json", a->json, "Print one JSON object");
+      return [a] { return run_replay(*a); };
+    }}};
+
+}  // namespace
+}  // namespace semexp::cli

@@ -1,0 +1,395 @@
+#include "replay/replayer.hpp"
+
+#include <google/protobuf/util/message_differencer.h>
+
+#include <chrono>
+#include <sstream>
+
+#include "log/topics.hpp"
+#include "pipeline/config_yaml.hpp"
+
+namespace semexp::replay {
+
+namespace {
+
+namespace pb = google::protobuf;
+
+std::string hex64(uint64_t v) {
+  std::ostringstream s;
+  s << "0x" << std::hex << v;
+  return s.str();
+}
+
+// Reports the first field that differs between two messages of the same type, with both
+// values; wall-clock fields (named wall_* or stage_timings) are not compared.
+class FirstDifference : public pb::util::MessageDifferencer::Reporter {
+ public:
+  void ReportAdded(const pb::Message&, const pb::Message& m2,
+                   const std::vector<pb::util::MessageDifferencer::SpecificField>& path) override {
+    record(path, "(absent)", value(m2, path));
+  }
+  void ReportDeleted(
+      const pb::Message& m1, const pb::Message&,
+      const std::vector<pb::util::MessageDifferencer::SpecificField>& path) override {
+    record(path, value(m1, path), "(absent)");
+  }
+  void ReportModified(
+      const pb::Message& m1, const pb::Message& m2,
+      const std::vector<pb::util::MessageDifferencer::SpecificField>& path) override {
+    record(path, value(m1, path), value(m2, path));
+  }
+
+  bool found = false;
+  std::string field, a, b;
+
+ private:
+  static std::string name(const std::vector<pb::util::MessageDifferencer::SpecificField>& path) {
+    std::string out;
+    for (const auto& f : path) {
+      if (!out.empty()) out += ".";
+      out += f.field ? f.field->name() : "?";
+      if (f.index >= 0) out += "[" + std::to_string(f.index) + "]";
+    }
+    return out;
+  }
+  static std::string value(const pb::Message& root,
+                           const std::vector<pb::util::MessageDifferencer::SpecificField>& path) {
+    const pb::Message* m = &root;
+    for (size_t i = 0; i + 1 < path.size(); ++i) {
+      const auto& f = path[i];
+      const pb::Reflection* r = m->GetReflection();
+      if (f.field->is_repeated()) {
+        if (f.index < 0 || f.index >= r->FieldSize(*m, f.field)) return "?";
+        m = &r->GetRepeatedMessage(*m, f.field, f.index);
+      } else {
+        m = &r->GetMessage(*m, f.field);
+      }
+    }
+    const auto& last = path.back();
+    const pb::FieldDescriptor* fd = last.field;
+    const pb::Reflection* r = m->GetReflection();
+    if (fd == nullptr) return "?";
+    const bool rep = fd->is_repeated();
+    const int idx = last.index;
+    if (rep && (idx < 0 || idx >= r->FieldSize(*m, fd))) return "?";
+    std::ostringstream s;
+    s.precision(9);
+    switch (fd->cpp_type()) {
+      case pb::FieldDescriptor::CPPTYPE_INT32:
+        s << (rep ? r->GetRepeatedInt32(*m, fd, idx) : r->GetInt32(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_INT64:
+        s << (rep ? r->GetRepeatedInt64(*m, fd, idx) : r->GetInt64(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT32:
+        s << (rep ? r->GetRepeatedUInt32(*m, fd, idx) : r->GetUInt32(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_UINT64:
+        s << (rep ? r->GetRepeatedUInt64(*m, fd, idx) : r->GetUInt64(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_DOUBLE:
+        s << (rep ? r->GetRepeatedDouble(*m, fd, idx) : r->GetDouble(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_FLOAT:
+        s << (rep ? r->GetRepeatedFloat(*m, fd, idx) : r->GetFloat(*m, fd));
+        break;
+      case pb::FieldDescriptor::CPPTYPE_BOOL:
+        s << ((rep ? r->GetRepeatedBool(*m, fd, idx) : r->GetBool(*m, fd)) ? "true" : "false");
+        break;
+      case pb::FieldDescriptor::CPPTYPE_ENUM:
+        s << (rep ? r->GetRepeatedEnum(*m, fd, idx) : r->GetEnum(*m, fd))->name();
+        break;
+      case pb::FieldDescriptor::CPPTYPE_STRING: {
+        const std::string v = rep ? r->GetRepeatedString(*m, fd, idx) : r->GetString(*m, fd);
+        if (fd->type() == pb::FieldDescriptor::TYPE_BYTES) {
+          s << v.size() << " bytes";
+        } else {
+          s << '"' << v << '"';
+        }
+        break;
+      }
+      case pb::FieldDescriptor::CPPTYPE_MESSAGE:
+        s << "(message)";
+        break;
+    }
+    return s.str();
+  }
+  void record(const std::vector<pb::util::MessageDifferencer::SpecificField>& path,
+              std::string va, std::string vb) {
+    if (found) return;
+    found = true;
+    field = name(path);
+    a = std::move(va);
+    b = std::move(vb);
+  }
+};
+
+// Compares two messages; on a difference fills field/logged/replayed. Byte fields are located
+// to the first differing byte.
+bool differ(const pb::Message& logged, const pb::Message& replayed, Divergence& d) {
+  pb::util::MessageDifferencer diff;
+  FirstDifference report;
+  diff.ReportDifferencesTo(&report);
+  const pb::Descriptor* desc = logged.GetDescriptor();
+  for (int i = 0; i < desc->field_count(); ++i) {
+    const pb::FieldDescriptor* f = desc->field(i);
+    if (f->name().rfind("wall_", 0) == 0) diff.IgnoreField(f);
+  }
+  if (diff.Compare(logged, replayed)) return false;
+  d.field = report.field;
+  d.logged = report.a;
+  d.replayed = report.b;
+  // Locate the first differing byte of a payload.
+  const pb::FieldDescriptor* payload = desc->FindFieldByName("payload");
+  if (payload && report.field == "payload") {
+    const std::string& x = logged.GetReflection()->GetString(logged, payload);
+    const std::string& y = replayed.GetReflection()->GetString(replayed, payload);
+    size_t i = 0;
+    while (i < x.size() && i < y.size() && x[i] == y[i]) ++i;
+    d.field = "payload[" + std::to_string(i) + "]";
+    d.logged = i < x.size() ? std::to_string(uint8_t(x[i])) : "(end, " + std::to_string(x.size()) + " bytes)";
+    d.replayed =
+        i < y.size() ? std::to_string(uint8_t(y[i])) : "(end, " + std::to_string(y.size()) + " bytes)";
+  }
+  return true;
+}
+
+std::string_view delta_topic(semexp::MapDelta::Kind kind) {
+  switch (kind) {
+    case semexp::MapDelta::KIND_OBJECT:
+      return log::kTopicObjectsDelta;
+    case semexp::MapDelta::KIND_HISTORY:
+      return log::kTopicHistoryDelta;
+    default:
+      return log::kTopicBackgroundDelta;
+  }
+}
+
+}  // namespace
+
+std::string Divergence::describe() const {
+  std::ostringstream s;
+  s << "divergence at log time " << time_ns << " ns (" << double(time_ns) / 1e9 << " s), "
+    << topic << ", event " << event_sequence << ", frame " << frame_index << ": " << field
+    << ": logged " << logged << ", replayed " << replayed;
+  return s.str();
+}
+
+double ReplayResult::speed() const {
+  if (wall_seconds <= 0.0 || last_ns <= first_ns) return 0.0;
+  return double(last_ns - first_ns) / 1e9 / wall_seconds;
+}
+
+Result<pipeline::PipelineConfig> logged_pipeline_config(const log::LogReader& reader) {
+  const std::string& yaml = reader.run_info().pipeline_config_yaml();
+  if (yaml.empty()) {
+    return error(ErrorCode::kBadInput, reader.name() +
+                                           ": the run metadata holds no pipeline configuration "
+                                           "(pipeline_config_yaml): it cannot be replayed");
+  }
+  return pipeline::parse_pipeline_config(yaml, reader.name() + ": pipeline_config_yaml");
+}
+
+Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& options,
+                                const CallObserver& observer) {
+  auto reader = log::LogReader::open(path);
+  if (!reader) return reader.status();
+  auto config = logged_pipeline_config(*reader);
+  if (!config) return config.status();
+  if (!options.config_yaml.empty()) {
+    config = pipeline::parse_pipeline_config(
+        options.config_yaml, options.config_source.empty() ? "config" : options.config_source,
+        *config);
+    if (!config) return config.status();
+  }
+  const pipeline::PinholeCamera camera = config->camera;
+  pipeline::Pipeline pipe(*config, reader->run_info().seed());
+
+  std::unique_ptr<log::LogWriter> out_log;
+  std::unique_ptr<ScheduleWriter> out;
+  if (!options.output.empty()) {
+    log::RunHeader h;
+    const auto& info = reader->run_info();
+    h.config_yaml = info.config_yaml();
+    if (!options.config_yaml.empty()) {
+      h.config_yaml += "\n# replayed with the pipeline override from " + options.config_source +
+                       ":\n# " + options.config_yaml;
+    }
+    h.pipeline_config_yaml = pipeline::pipeline_config_to_yaml(*config);
+    h.seed = info.seed();
+    h.method = info.method();
+    h.scene_name = info.scene_name();
+    h.scene_sha256 = info.scene_sha256();
+    h.source = "replay:" + path;
+    auto w = log::LogWriter::open(options.output, log::LogWriterOptions{}, h);
+    if (!w) return w.status();
+    out_log = std::move(*w);
+    out = std::make_unique<ScheduleWriter>(*out_log, ScheduleWriter::Options{});
+  }
+
+  ReplayResult result;
+  Status failure;
+  const auto wall0 = std::chrono::steady_clock::now();
+  ScheduleReader schedule(*reader);
+  Status s = schedule.read(options.until_ns, [&](LoggedCall& call) -> bool {
+    const auto& e = call.event;
+    if (result.calls == 0) result.first_ns = call.time_ns;
+    result.last_ns = call.time_ns;
+    ++result.calls;
+    auto diverge = [&](std::string_view topic, std::string field, std::string logged,
+                       std::string replayed) {
+      Divergence d;
+      d.time_ns = call.time_ns;
+      d.topic = std::string(topic);
+      d.event_sequence = e.sequence();
+      d.frame_index = e.frame_index();
+      d.field = std::move(field);
+      d.logged = std::move(logged);
+      d.replayed = std::move(replayed);
+      result.divergence = d;
+    };
+    switch (e.call()) {
+      case semexp::PipelineEvent::CALL_INITIALISE: {
+        const Eigen::Vector3f p(float(e.mav_position().x()), float(e.mav_position().y()),
+                                float(e.mav_position().z()));
+        const uint64_t before = pipe.map_version();
+        const auto o = pipe.initialise(p);
+        (void)before;
+        if (out) {
+          if (Status w = out->write_initialise(call.time_ns, p, o, {}); !w) {
+            failure = w;
+            return false;
+          }
+        }
+        if (options.verify && o.digest != e.output_digest()) {
+          for (size_t i = 0; i < o.deltas.size() && i < call.deltas.size(); ++i) {
+            Divergence d;
+            if (differ(call.deltas[i], delta_message(o.deltas[i], 0, o.map_version, false), d)) {
+              diverge(delta_topic(call.deltas[i].kind()), d.field, d.logged, d.replayed);
+              return false;
+            }
+          }
+          diverge(log::kTopicPipelineEvents, "output_digest", hex64(e.output_digest()),
+                  hex64(o.digest));
+          return false;
+        }
+        break;
+      }
+      case semexp::PipelineEvent::CALL_INTEGRATE: {
+        if (e.status() != "ok") {
+          // The recorder refused this frame; nothing was integrated.
+          break;
+        }
+        pipeline::FrameInput in = std::move(*call.frame);
+        in.frame.camera = camera;
+        const uint64_t before = pipe.map_version();
+        auto o = pipe.integrate(in);
+        ++result.frames;
+        if (!o) {
+          if (options.verify) {
+            diverge(log::kTopicPipelineEvents, "status", "\"ok\"", "\"" + o.status().message() + "\"");
+            return false;
+          }
+          failure = o.status();
+          return false;
+        }
+        if (out) {
+          if (Status w = out->write_frame(call.time_ns, in, Eigen::Isometry3f(in.frame.T_WC)); !w) {
+            failure = w;
+            return false;
+          }
+          if (Status w = out->write_integrate(call.time_ns, in, before, *o, {}); !w) {
+            failure = w;
+            return false;
+          }
+        }
+        if (options.verify) {
+          // Compare every logged delta with the replayed one of the same kind, in order.
+          size_t j = 0;
+          for (const auto& logged : call.deltas) {
+            while (j < o->deltas.size() &&
+                   delta_message(o->deltas[j], in.frame_index, o->map_version, false).kind() !=
+                       logged.kind()) {
+              ++j;
+            }
+            if (j == o->deltas.size()) {
+              diverge(delta_topic(logged.kind()), "kind", semexp::MapDelta::Kind_Name(logged.kind()),
+                      "(none)");
+              return false;
+            }
+            const auto replayed = delta_message(o->deltas[j], in.frame_index, o->map_version,
+                                                logged.digest_only());
+            Divergence d;
+            if (differ(logged, replayed, d)) {
+              diverge(delta_topic(logged.kind()), d.field, d.logged, d.replayed);
+              return false;
+            }
+            ++j;
+          }
+          if (o->digest != e.output_digest()) {
+            diverge(log::kTopicPipelineEvents, "output_digest", hex64(e.output_digest()),
+                    hex64(o->digest));
+            return false;
+          }
+        }
+        break;
+      }
+      case semexp::PipelineEvent::CALL_PLAN: {
+        if (e.status() != "ok") break;
+        const Eigen::Vector3f p(float(e.mav_position().x()), float(e.mav_position().y()),
+                                float(e.mav_position().z()));
+        auto plan = pipe.plan(p, float(e.mav_yaw()), float(e.elapsed_time_s()));
+        ++result.plans;
+        if (!plan) {
+          if (options.verify) {
+            diverge(log::kTopicPipelineEvents, "status", "\"ok\"", "\"" + plan.status().message() + "\"");
+            return false;
+          }
+          failure = plan.status();
+          return false;
+        }
+        if (out) {
+          if (Status w = out->write_plan(call.time_ns, p, float(e.mav_yaw()), e.elapsed_time_s(),
+                                         pipe.map_version(), *plan, {});
+              !w) {
+            failure = w;
+            return false;
+          }
+        }
+        if (options.verify) {
+          if (call.plan) {
+            semexp::Plan logged = *call.plan;
+            logged.mutable_stats()->clear_stage_timings();
+            logged.mutable_stats()->clear_wall_total_ns();
+            const semexp::Plan replayed = plan_message(*plan, pipe.map_version());
+            Divergence d;
+            if (differ(logged, replayed, d)) {
+              diverge(log::kTopicPlan, d.field, d.logged, d.replayed);
+              return false;
+            }
+          }
+          if (pipeline::digest(*plan) != e.output_digest()) {
+            diverge(log::kTopicPipelineEvents, "output_digest", hex64(e.output_digest()),
+                    hex64(pipeline::digest(*plan)));
+            return false;
+          }
+        }
+        break;
+      }
+      default:
+        break;
+    }
+    if (observer && !observer(pipe, call)) return false;
+    return true;
+  });
+  result.wall_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (!s) return s;
+  if (!failure) return failure;
+  if (out_log) {
+    if (Status c = out_log->close(); !c) return c;
+  }
+  return result;
+}
+
+}  // namespace semexp::replay
