@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <map>
 #include <optional>
 #include <set>
@@ -568,13 +569,15 @@ struct Recovery {
 
 }  // namespace
 
-Result<RecoveryReport> recover(const std::string& in_path, const std::string& out_path,
-                               WriterOptions options) {
-  auto f = FileBytes::map(in_path);
-  if (!f) return f.status();
+namespace {
+
+// `make_writer` opens the output once the input's header (profile) is known.
+Result<RecoveryReport> recover_impl(
+    std::shared_ptr<const FileBytes> file, WriterOptions options,
+    const std::function<Result<std::unique_ptr<Writer>>(const WriterOptions&)>& make_writer) {
   Recovery r;
-  r.b = (*f)->bytes();
-  r.name = (*f)->name();
+  r.b = file->bytes();
+  r.name = file->name();
   const auto& b = r.b;
   if (b.size() < 8 || std::memcmp(b.data(), kMagic, 8) != 0) {
     return detail::bad(r.top(), 0, "not an MCAP file (no MCAP magic)");
@@ -589,13 +592,13 @@ Result<RecoveryReport> recover(const std::string& in_path, const std::string& ou
     r.note(8, "no readable header");
   }
   if (options.profile.empty()) options.profile = header.profile;
-  auto w = Writer::open(out_path, options);
+  auto w = make_writer(options);
   if (!w) return w.status();
   r.w = w->get();
 
   // The damaged file's own statistics, when its summary survived.
   std::optional<uint64_t> declared_messages;
-  if (auto rd = Reader::open_bytes(*f); rd && rd->statistics() && rd->has_summary()) {
+  if (auto rd = Reader::open_bytes(file); rd && rd->statistics() && rd->has_summary()) {
     declared_messages = rd->statistics()->message_count;
   }
 
@@ -690,6 +693,25 @@ Result<RecoveryReport> recover(const std::string& in_path, const std::string& ou
   }
   if (Status st = r.w->close(); !st) return st;
   return r.rep;
+}
+
+}  // namespace
+
+Result<RecoveryReport> recover(const std::string& in_path, const std::string& out_path,
+                               WriterOptions options) {
+  auto f = FileBytes::map(in_path);
+  if (!f) return f.status();
+  return recover_impl(std::move(*f), std::move(options),
+                      [&](const WriterOptions& o) { return Writer::open(out_path, o); });
+}
+
+Result<RecoveryReport> recover_buffer(std::span<const uint8_t> in, const std::string& name,
+                                      std::vector<uint8_t>* out, WriterOptions options) {
+  auto f = FileBytes::own(std::vector<uint8_t>(in.begin(), in.end()), name);
+  return recover_impl(std::move(f), std::move(options),
+                      [&](const WriterOptions& o) -> Result<std::unique_ptr<Writer>> {
+                        return Writer::to_buffer(out, o);
+                      });
 }
 
 }  // namespace semexp::mcap

@@ -44,5 +44,8 @@ struct RecoveryReport {
 // the input is not an MCAP file at all or the output cannot be written.
 Result<RecoveryReport> recover(const std::string& in_path, const std::string& out_path,
                                WriterOptions options);
+// The same from and to memory (*out receives the new file).
+Result<RecoveryReport> recover_buffer(std::span<const uint8_t> in, const std::string& name,
+                                      std::vector<uint8_t>* out, WriterOptions options);
 
 }  // namespace semexp::mcap

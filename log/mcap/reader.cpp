@@ -460,8 +460,11 @@ Status Reader::read_messages(const ReadOptions& options,
   const auto b = bytes();
   const Location top{name(), 0, -1};
   // Channel filter, by id.
-  std::vector<const Channel*> by_id(65536, nullptr);
-  std::vector<char> wanted(65536, options.topics.empty() ? 1 : 0);
+  const size_t n_ids = channels_.empty() ? 1 : size_t{channels_.rbegin()->first} + 1;
+  std::vector<const Channel*> by_id(n_ids, nullptr);
+  std::vector<char> wanted(n_ids, options.topics.empty() ? 1 : 0);
+  auto is_wanted = [&](uint16_t id) { return id < n_ids && wanted[id]; };
+  auto channel = [&](uint16_t id) { return id < n_ids ? by_id[id] : nullptr; };
   for (const auto& [id, c] : channels_) {
     by_id[id] = &c;
     if (!options.topics.empty() &&
@@ -482,7 +485,7 @@ Status Reader::read_messages(const ReadOptions& options,
     if (ci.message_end_time < options.start || ci.message_start_time >= options.end) continue;
     if (!options.topics.empty() && !ci.message_index_offsets.empty()) {
       bool any = false;
-      for (const auto& [id, off] : ci.message_index_offsets) any = any || wanted[id];
+      for (const auto& [id, off] : ci.message_index_offsets) any = any || is_wanted(id);
       if (!any) continue;
     }
     blocks.push_back(&ci);
@@ -556,7 +559,7 @@ Status Reader::read_messages(const ReadOptions& options,
       auto hdr = detail::next_message_header(L.data, &p, loc);
       if (!hdr) return hdr.status();
       if (!hdr->is_message) continue;
-      if (!wanted[hdr->channel_id] || !in_range(hdr->log_time)) continue;
+      if (!is_wanted(hdr->channel_id) || !in_range(hdr->log_time)) continue;
       heap.push({hdr->log_time, at, rec_at, slot});
       ++L.pending;
     }
@@ -606,7 +609,7 @@ Status Reader::read_messages(const ReadOptions& options,
       auto v = detail::parse_record(0x05, body, loc, body_pos);
       if (!v) return v.status();
       const auto& m = std::get<Message>(*v);
-      const Channel* c = by_id[m.channel_id];
+      const Channel* c = channel(m.channel_id);
       if (!c) {
         return bad(loc, e.inner, "message on unknown channel " + std::to_string(m.channel_id),
                    ErrorCode::kCorrupt);
@@ -622,12 +625,12 @@ Status Reader::read_messages(const ReadOptions& options,
       auto v = detail::parse_record(0x05, b.subspan(at + 9, len), top, at + 9);
       if (!v) return v.status();
       const auto& m = std::get<Message>(*v);
-      const Channel* c = by_id[m.channel_id];
+      const Channel* c = channel(m.channel_id);
       if (!c) {
         return bad(top, at, "message on unknown channel " + std::to_string(m.channel_id),
                    ErrorCode::kCorrupt);
       }
-      if (!wanted[m.channel_id]) continue;
+      if (!is_wanted(m.channel_id)) continue;
       if (!on_message(
               MessageView{c, schema_of(c), m.sequence, m.log_time, m.publish_time, m.data})) {
         return {};

@@ -103,6 +103,19 @@ Writer::~Writer() {
   if (lz4_) LZ4F_freeCompressionContext(static_cast<LZ4F_cctx*>(lz4_));
 }
 
+uint64_t Writer::now() const {
+  if (opt_.now_ns) return opt_.now_ns();
+  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   std::chrono::steady_clock::now().time_since_epoch())
+                                   .count());
+}
+
+void Writer::open_chunk() {
+  if (chunk_open_) return;
+  chunk_open_ = true;
+  chunk_opened_ = opt_.flush_interval_ns != 0 ? now() : 0;
+}
+
 uint64_t Writer::bytes_written() const { return emitted_ + out_.size(); }
 
 Status Writer::emit(std::span<const uint8_t> bytes) {
@@ -125,10 +138,7 @@ Status Writer::drain() {
 Status Writer::write_schema_record(const Schema& s) {
   if (opt_.use_chunks) {
     Out o(&chunk_);
-    if (!chunk_open_) {
-      chunk_open_ = true;
-      chunk_opened_ = std::chrono::steady_clock::now();
-    }
+    open_chunk();
     detail::put_schema(o, s);
     if (schema_epoch_.size() <= s.id) schema_epoch_.resize(s.id + 1, 0);
     schema_epoch_[s.id] = chunk_epoch_;
@@ -153,10 +163,7 @@ Writer::ChunkSlot& Writer::slot_for(uint16_t channel_id) {
 
 Status Writer::write_channel_record(const Channel& c) {
   if (opt_.use_chunks) {
-    if (!chunk_open_) {
-      chunk_open_ = true;
-      chunk_opened_ = std::chrono::steady_clock::now();
-    }
+    open_chunk();
     Out o(&chunk_);
     detail::put_channel(o, c);
     if (channel_epoch_.size() <= c.id) channel_epoch_.resize(c.id + 1, 0);
@@ -262,6 +269,7 @@ Status Writer::write_message(uint16_t channel_id, uint32_t sequence, uint64_t lo
     detail::put_message(o, channel_id, sequence, log_time, publish_time, data);
     return out_.size() >= kDrainAt ? drain() : Status{};
   }
+  open_chunk();
   if (Status st = ensure_in_chunk(*c); !st) return st;
   if (chunk_messages_ == 0 || log_time < chunk_start_time_) chunk_start_time_ = log_time;
   if (chunk_messages_ == 0 || log_time > chunk_end_time_) chunk_end_time_ = log_time;
@@ -270,12 +278,8 @@ Status Writer::write_message(uint16_t channel_id, uint32_t sequence, uint64_t lo
   Out o(&chunk_);
   detail::put_message(o, channel_id, sequence, log_time, publish_time, data);
   if (chunk_.size() >= opt_.chunk_size) return close_chunk();
-  if (opt_.flush_interval_ns != 0) {
-    auto age = std::chrono::steady_clock::now() - chunk_opened_;
-    if (static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(age).count()) >=
-        opt_.flush_interval_ns) {
-      return close_chunk();
-    }
+  if (opt_.flush_interval_ns != 0 && now() - chunk_opened_ >= opt_.flush_interval_ns) {
+    return close_chunk();
   }
   return {};
 }

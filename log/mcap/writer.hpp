@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <span>
@@ -39,6 +40,9 @@ struct WriterOptions {
   // Chunk, DataEnd, Footer), which readers must skip: only to reproduce the conformance corpus's
   // `pad` variants. semexp never writes padded logs.
   size_t pad_records = 0;
+  // The clock flush_interval_ns is measured on, in nanoseconds; empty = std::chrono::steady_clock.
+  // (Tests pass a fake clock.)
+  std::function<uint64_t()> now_ns;
 };
 
 class Writer {
@@ -93,6 +97,8 @@ class Writer {
   Status ensure_in_chunk(const Channel& c);
   ChunkSlot& slot_for(uint16_t channel_id);
   Status compress(std::span<const uint8_t> in);
+  uint64_t now() const;
+  void open_chunk();
 
   std::unique_ptr<Sink> sink_;
   WriterOptions opt_;
@@ -110,7 +116,7 @@ class Writer {
   std::vector<uint8_t> chunk_;
   bool chunk_open_ = false;
   uint64_t chunk_messages_ = 0, chunk_start_time_ = 0, chunk_end_time_ = 0;
-  std::chrono::steady_clock::time_point chunk_opened_;
+  uint64_t chunk_opened_ = 0;  // clock reading when the open chunk got its first record
   uint32_t chunk_epoch_ = 1;
   std::vector<uint32_t> schema_epoch_, channel_epoch_;  // index = id: chunk that holds it
   std::vector<int32_t> slot_of_channel_;                // index = id: slot in slots_, or -1
