@@ -104,10 +104,12 @@ struct Packet<16> {
   }
 };
 
-template <int N>
+// Traces every pixel in packets of N rays (tiles of kW x kH pixels) and calls
+// shade(pixel, hit) for each pixel with a hit, while the packet is hot in the cache.
+template <int N, typename Shade>
 void trace_packets(RTCScene scene, const CameraConfig& cfg,
                    const std::vector<Eigen::Vector3f>& rays_C, const Eigen::Isometry3f& T_WC,
-                   std::vector<Hit>& hits) {
+                   Shade&& shade) {
   using P = Packet<N>;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -143,21 +145,18 @@ void trace_packets(RTCScene scene, const CameraConfig& cfg,
       }
       P::intersect(valid, scene, &ctx, &rh);
       for (int k = 0; k < N; ++k) {
-        if (pix[k] < 0) continue;
-        Hit& h = hits[size_t(pix[k])];
-        if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) {
-          h.t = -1.0f;
-        } else {
-          h = {rh.ray.tfar[k], rh.hit.u[k], rh.hit.v[k], rh.hit.primID[k]};
-        }
+        if (pix[k] < 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+        shade(size_t(pix[k]), Hit{rh.ray.tfar[k], rh.hit.u[k], rh.hit.v[k], rh.hit.primID[k]});
       }
     }
   }
 }
 
+// The baseline: one rtcIntersect1 per pixel.
+template <typename Shade>
 void trace_single(RTCScene scene, const CameraConfig& cfg,
                   const std::vector<Eigen::Vector3f>& rays_C, const Eigen::Isometry3f& T_WC,
-                  std::vector<Hit>& hits) {
+                  Shade&& shade) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   const Eigen::Matrix3f R = T_WC.linear();
@@ -180,10 +179,8 @@ void trace_single(RTCScene scene, const CameraConfig& cfg,
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(scene, &ctx, &rh);
-    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-      hits[i].t = -1.0f;
-    } else {
-      hits[i] = {rh.ray.tfar, rh.hit.u, rh.hit.v, rh.hit.primID};
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+      shade(i, Hit{rh.ray.tfar, rh.hit.u, rh.hit.v, rh.hit.primID});
     }
   }
 }
@@ -301,22 +298,6 @@ Camera::~Camera() = default;
 Frame Camera::render(const Eigen::Isometry3f& T_WC, uint64_t seed, uint64_t frame_index) const {
   const CameraConfig& c = config_;
   const size_t n = size_t(c.width) * size_t(c.height);
-  std::vector<Hit> hits(n);
-  // Rays have z = 1 in C, so Embree's hit distance is the planar depth z.
-  switch (packet_) {
-    case 16:
-      trace_packets<16>(impl_->rtc_scene, c, impl_->rays_C, T_WC, hits);
-      break;
-    case 8:
-      trace_packets<8>(impl_->rtc_scene, c, impl_->rays_C, T_WC, hits);
-      break;
-    case 4:
-      trace_packets<4>(impl_->rtc_scene, c, impl_->rays_C, T_WC, hits);
-      break;
-    default:
-      trace_single(impl_->rtc_scene, c, impl_->rays_C, T_WC, hits);
-  }
-
   Frame fr;
   fr.width = c.width;
   fr.height = c.height;
@@ -327,43 +308,57 @@ Frame Camera::render(const Eigen::Isometry3f& T_WC, uint64_t seed, uint64_t fram
   const auto& faces = scene_->faces();
   const auto& colors = scene_->vertex_colors();
   const auto& face_instance = scene_->face_instance();
-  // Box-Muller yields two normals per pair of uniforms: pixels 2k and 2k+1 share a pair.
-  double pair_r = 0.0, pair_theta = 0.0;
-  size_t pair_of = ~size_t(0);
-  for (size_t i = 0; i < n; ++i) {
-    const Hit& h = hits[i];
-    if (h.t < 0.0f) continue;
+  const uint8_t* face_invalid = impl_->face_invalid.data();
+  // Every draw is a function of (seed, frame, pixel), so the order pixels are shaded in (tile
+  // by tile) does not matter. Box-Muller yields two normals per word: pixels 2k and 2k+1 share
+  // one; all are drawn up front, in one pass.
+  const uint64_t noise_key = frame_key(seed, frame_index, RandomStream::kDepthNoise);
+  const uint64_t dropout_key = frame_key(seed, frame_index, RandomStream::kDropout);
+  uint8_t* rgb = fr.rgb.data();
+  float* depth = fr.depth.data();
+  uint32_t* instance = fr.instance.data();
+  uint8_t* valid = fr.valid.data();
+  std::vector<float> normals;
+  if (c.noise) {
+    normals.resize(n + 1);
+    fill_normal_pairs(noise_key, (n + 1) / 2, normals.data());
+  }
+  auto shade = [&](size_t i, const Hit& h) {
     const auto& f = faces[h.prim];
     const float w0 = 1.0f - h.u - h.v;
-    for (int k = 0; k < 3; ++k) {
-      const float v = w0 * colors[f[0]][size_t(k)] + h.u * colors[f[1]][size_t(k)] +
-                      h.v * colors[f[2]][size_t(k)];
-      fr.rgb[3 * i + size_t(k)] = uint8_t(std::clamp(v + 0.5f, 0.0f, 255.0f));
+    const auto& c0 = colors[f[0]];
+    const auto& c1 = colors[f[1]];
+    const auto& c2 = colors[f[2]];
+    for (size_t k = 0; k < 3; ++k) {
+      const float v = w0 * float(c0[k]) + h.u * float(c1[k]) + h.v * float(c2[k]) + 0.5f;
+      rgb[3 * i + k] = uint8_t(std::clamp(v, 0.0f, 255.0f));
     }
-    fr.instance[i] = face_instance[h.prim];
+    instance[i] = face_instance[h.prim];
+    // Rays have z = 1 in C, so Embree's hit distance is the planar depth z.
     float z = h.t;
-    if (z < c.d_min || z > c.d_max || impl_->face_invalid[h.prim]) continue;
-    if (c.dropout > 0.0f &&
-        uniform_open0(random_bits(seed, frame_index, i, RandomStream::kDropout)) <=
-            double(c.dropout)) {
-      continue;
+    if (z < c.d_min || z > c.d_max || face_invalid[h.prim]) return;
+    if (c.dropout > 0.0f && uniform_open0(item_bits(dropout_key, i)) <= double(c.dropout)) {
+      return;
     }
     if (c.noise) {
-      if (pair_of != i / 2) {
-        pair_of = i / 2;
-        const double u1 =
-            uniform_open0(random_bits(seed, frame_index, pair_of, RandomStream::kDepthNoise, 0));
-        const double u2 =
-            uniform_open0(random_bits(seed, frame_index, pair_of, RandomStream::kDepthNoise, 1));
-        pair_r = std::sqrt(-2.0 * std::log(u1));
-        pair_theta = 6.283185307179586 * u2;
-      }
-      const double g = (i % 2 == 0) ? pair_r * std::cos(pair_theta) : pair_r * std::sin(pair_theta);
-      z = float(double(z) + double(c.sigma(z)) * g);
-      if (!(z > 0.0f)) continue;
+      z += c.sigma(z) * normals[i];
+      if (!(z > 0.0f)) return;
     }
-    fr.depth[i] = z;
-    fr.valid[i] = 1;
+    depth[i] = z;
+    valid[i] = 1;
+  };
+  switch (packet_) {
+    case 16:
+      trace_packets<16>(impl_->rtc_scene, c, impl_->rays_C, T_WC, shade);
+      break;
+    case 8:
+      trace_packets<8>(impl_->rtc_scene, c, impl_->rays_C, T_WC, shade);
+      break;
+    case 4:
+      trace_packets<4>(impl_->rtc_scene, c, impl_->rays_C, T_WC, shade);
+      break;
+    default:
+      trace_single(impl_->rtc_scene, c, impl_->rays_C, T_WC, shade);
   }
   return fr;
 }

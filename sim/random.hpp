@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <vector>
 
 namespace semexp::sim {
 
@@ -24,17 +26,90 @@ enum class RandomStream : uint64_t {
   kDetectorConfidence = 4,
 };
 
+// The key of one (seed, frame, stream): computed once per frame, then one mix per draw.
+inline uint64_t frame_key(uint64_t seed, uint64_t frame, RandomStream stream) {
+  return mix64(mix64(seed ^ (uint64_t(stream) * 0xd1b54a32d192ed03ull)) ^ frame);
+}
+
+// The draw-th 64 random bits of an item (a pixel, an instance) under a frame key.
+inline uint64_t item_bits(uint64_t key, uint64_t item, uint64_t draw = 0) {
+  return mix64(key ^ mix64(item * 4 + draw));
+}
+
 inline uint64_t random_bits(uint64_t seed, uint64_t frame, uint64_t item, RandomStream stream,
                             uint64_t draw = 0) {
-  uint64_t h = mix64(seed ^ (uint64_t(stream) * 0xd1b54a32d192ed03ull));
-  h = mix64(h ^ frame);
-  h = mix64(h ^ item);
-  return mix64(h ^ draw);
+  return item_bits(frame_key(seed, frame, stream), item, draw);
 }
 
 // Uniform in (0, 1]: never 0, so log() is finite.
 inline double uniform_open0(uint64_t bits) {
   return double((bits >> 11) + 1) * (1.0 / 9007199254740992.0);
+}
+
+// Natural logarithm of u in (0, 1] (normal floats), by exponent split and the atanh series
+// of the mantissa: written out so the value is the same on every build (no libm), and
+// branch-free (random inputs would mispredict half the branches).
+inline float log_unit(float u) {
+  uint32_t bits;
+  std::memcpy(&bits, &u, 4);
+  // Split u = m * 2^e with m in [sqrt(1/2), sqrt(2)): take the mantissa in [1, 2) and move
+  // it down an octave when it exceeds sqrt(2) (0x3FB504F3).
+  const uint32_t mant = bits & 0x007FFFFFu;
+  const uint32_t high = (mant | 0x3F800000u) > 0x3FB504F3u ? 1u : 0u;
+  const int e = int((bits >> 23) & 0xFF) - 127 + int(high);
+  const uint32_t mbits = mant | ((0x7Fu - high) << 23);
+  float m;
+  std::memcpy(&m, &mbits, 4);
+  const float s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  const float series =
+      s * (2.0f + s2 * (0.666666667f + s2 * (0.4f + s2 * (0.285714286f + s2 * 0.222222222f))));
+  return float(e) * 0.693147181f + series;
+}
+
+// sin and cos of 2 pi t for t in [0, 1): quadrant split and short Taylor polynomials on
+// [-pi/4, pi/4] (error below 4e-8), branch-free and the same on every build.
+inline void sincos_turn(float t, float& s, float& c) {
+  const float q4 = t * 4.0f;
+  const int qi = int(q4);
+  const uint32_t q = uint32_t(qi) & 3u;
+  const float a = (q4 - float(qi) - 0.5f) * 1.57079633f;  // in [-pi/4, pi/4)
+  const float a2 = a * a;
+  const float sa = a * (1.0f - a2 * (0.166666667f - a2 * (0.00833333333f - a2 * 0.000198412698f)));
+  const float ca =
+      1.0f - a2 * (0.5f - a2 * (0.0416666667f - a2 * (0.00138888889f - a2 * 0.0000248015873f)));
+  // The angle is a + pi/4 + q pi/2: rotate by pi/4, then by the quadrant (swap and signs).
+  const float k = 0.707106781f;
+  const float s0 = (sa + ca) * k, c0 = (ca - sa) * k;
+  uint32_t sb, cb;
+  std::memcpy(&sb, &s0, 4);
+  std::memcpy(&cb, &c0, 4);
+  const uint32_t swap = 0u - (q & 1u);  // all ones in odd quadrants
+  uint32_t so = (cb & swap) | (sb & ~swap), co = (sb & swap) | (cb & ~swap);
+  so ^= (q >> 1) << 31;
+  co ^= (((q + 1u) >> 1) & 1u) << 31;
+  std::memcpy(&s, &so, 4);
+  std::memcpy(&c, &co, 4);
+}
+
+// Two independent standard normal draws by Box-Muller from one 64-bit word (two 24-bit
+// uniforms): the camera draws one per pixel, so this is on the render's hot path.
+inline void normal_pair(uint64_t bits, float& n0, float& n1) {
+  const float u1 = float((bits >> 40) + 1) * (1.0f / 16777216.0f);        // (0, 1]
+  const float u2 = float((bits >> 8) & 0xFFFFFF) * (1.0f / 16777216.0f);  // [0, 1)
+  const float r = std::sqrt(-2.0f * log_unit(u1));
+  float s, c;
+  sincos_turn(u2, s, c);
+  n0 = r * c;
+  n1 = r * s;
+}
+
+// normal_pair for items 0 .. pairs-1 of a frame key: out[2j], out[2j+1] = normal_pair(item j).
+// Two passes (hash, then transform) so the transcendental part runs without waiting on the
+// hash: about twice as fast as one call per item, with the same values.
+inline void fill_normal_pairs(uint64_t key, size_t pairs, float* out) {
+  std::vector<uint64_t> bits(pairs);
+  for (size_t j = 0; j < pairs; ++j) bits[j] = item_bits(key, j);
+  for (size_t j = 0; j < pairs; ++j) normal_pair(bits[j], out[2 * j], out[2 * j + 1]);
 }
 
 // A standard normal draw by Box-Muller from two counter-based uniforms.
