@@ -454,6 +454,22 @@ Result<Scene> load_scene(const std::string& path, const LoadOptions& options) {
   }
   if (!fs::exists(path, ec)) return Status(ErrorCode::kNotFound, path + ": no such file");
   const std::string ext = lower(fs::path(path).extension().string());
+  const fs::path p(path);
+  // A sidecar names its mesh: <house>.house -> <house>.ply; <x>_instances.json ->
+  // <x>_scene.ply or <x>.ply.
+  if (ext == ".house") {
+    return load_matterport_scene((p.parent_path() / (p.stem().string() + ".ply")).string(), path,
+                                 options);
+  }
+  if (ext == ".json") {
+    std::string stem = p.stem().string();
+    if (stem.ends_with("_instances")) stem.resize(stem.size() - 10);
+    for (const auto& c :
+         {p.parent_path() / (stem + "_scene.ply"), p.parent_path() / (stem + ".ply")}) {
+      if (fs::is_regular_file(c, ec)) return load_bundled_scene(c.string(), path, options);
+    }
+    return Status(ErrorCode::kNotFound, path + ": no " + stem + "_scene.ply beside it");
+  }
   if (ext != ".ply") return load_assimp_scene(path, options);
 
   // Peek at the header to tell the bundled format from Matterport's.
@@ -467,7 +483,6 @@ Result<Scene> load_scene(const std::string& path, const LoadOptions& options) {
   auto header = parse_ply_header(head, path);
   if (!header) return header.status();
   const PlyElement* fe = header->element("face");
-  const fs::path p(path);
   if (fe && fe->property("instance_id")) {
     std::string stem = p.stem().string();
     std::vector<fs::path> candidates;

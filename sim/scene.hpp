@@ -98,6 +98,7 @@ const std::vector<std::pair<std::string, std::string>>& default_name_patterns();
 //  - a `.ply` with a per-face `instance_id` (bundled; the JSON is `<stem without _scene>
 //    _instances.json` or `<stem>_instances.json`) or with per-face `segment_id`/`category_id`
 //    (Matterport3D house_segmentations; the category table is `<stem>.house` beside it);
+//  - a `.house` or an instances `.json`: the mesh beside it;
 //  - `.gltf`, `.glb`, `.obj` (and other assimp formats): node names as instances.
 Result<Scene> load_scene(const std::string& path, const LoadOptions& options = {});
 
