@@ -1,0 +1,73 @@
+// `semexp scene info SCENE [--json]`: what a simulator scene holds.
+#include <CLI/CLI.hpp>
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli/verb.hpp"
+#include "sim/scene.hpp"
+
+namespace semexp::cli {
+namespace {
+
+struct SceneInfoOptions {
+  std::string path;
+  bool json = false;
+};
+
+int scene_info(const SceneInfoOptions& o) {
+  auto scene = sim::load_scene(o.path);
+  if (!scene) {
+    std::cerr << "semexp scene info: " << scene.status().message() << "\n";
+    return kExitBadInput;
+  }
+  const sim::Scene& s = *scene;
+  const auto per_class = sim::instances_per_class(s);
+  const Eigen::AlignedBox3f b = s.bounds();
+  if (o.json) {
+    nlohmann::ordered_json j;
+    j["name"] = s.name();
+    j["path"] = o.path;
+    j["sha256"] = s.checksum();
+    j["bounds"] = {{"min", {b.min().x(), b.min().y(), b.min().z()}},
+                   {"max", {b.max().x(), b.max().y(), b.max().z()}}};
+    j["vertices"] = s.vertices().size();
+    j["triangles"] = s.faces().size();
+    j["skipped_degenerate_faces"] = s.skipped_degenerate_faces();
+    j["instances"] = s.instances().size();
+    nlohmann::ordered_json classes = nlohmann::ordered_json::object();
+    for (const auto& [cls, n] : per_class) classes[cls] = n;
+    j["instances_per_class"] = classes;
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+  std::cout << "scene      " << s.name() << "\n"
+            << "sha256     " << s.checksum() << "\n"
+            << std::fixed << std::setprecision(3) << "bounds     [" << b.min().x() << ", "
+            << b.min().y() << ", " << b.min().z() << "] .. [" << b.max().x() << ", " << b.max().y()
+            << ", " << b.max().z() << "] m\n"
+            << "vertices   " << s.vertices().size() << "\n"
+            << "triangles  " << s.faces().size() << " (" << s.skipped_degenerate_faces()
+            << " degenerate skipped)\n"
+            << "instances  " << s.instances().size() << "\n";
+  for (const auto& [cls, n] : per_class) {
+    std::cout << "  " << std::left << std::setw(16) << cls << std::right << n << "\n";
+  }
+  return kExitOk;
+}
+
+const VerbRegistrar kSceneVerb{Verb{
+    "scene", "Inspect simulator scenes (bundled, Matterport3D, glTF/GLB/OBJ)",
+    [](CLI::App& sub) -> std::function<int()> {
+      auto opts = std::make_shared<SceneInfoOptions>();
+      sub.require_subcommand(1);
+      CLI::App* info = sub.add_subcommand("info", "Bounds, triangle count, instances per class");
+      info->add_option("SCENE", opts->path, "Scene folder or file")->required();
+      info->add_flag("--json", opts->json, "Print JSON");
+      return [opts, info]() { return info->parsed() ? scene_info(*opts) : kExitBadInput; };
+    }}};
+
+}  // namespace
+}  // namespace semexp::cli
