@@ -1,0 +1,225 @@
+#include "pipeline/mapping/depth_history.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include "pipeline/mapping/object_delta.hpp"
+
+namespace semexp::pipeline {
+
+Status DepthHistoryConfig::validate() const {
+  auto bad = [](const std::string& m) {
+    return error(ErrorCode::kInvalidArgument, "DepthHistoryConfig: " + m);
+  };
+  if (!std::isfinite(cell_size) || cell_size < 0.01f || cell_size > 1000.0f)
+    return bad("cell_size must be in [0.01, 1000] m");
+  if (width < 1 || width > 4096) return bad("width must be in [1, 4096]");
+  if (height < 1 || height > 4096) return bad("height must be in [1, 4096]");
+  if (!std::isfinite(vertical_fov) || vertical_fov <= 0.0f ||
+      vertical_fov > float(std::numbers::pi))
+    return bad("vertical_fov must be in (0, pi] rad");
+  if (!std::isfinite(min_invalid_fraction) || min_invalid_fraction <= 0.0f ||
+      min_invalid_fraction > 1.0f)
+    return bad("min_invalid_fraction must be in (0, 1]");
+  return Status::ok();
+}
+
+namespace {
+void put_varint(std::vector<uint8_t>& o, uint64_t v) {
+  while (v >= 0x80) {
+    o.push_back(uint8_t(v | 0x80));
+    v >>= 7;
+  }
+  o.push_back(uint8_t(v));
+}
+uint64_t zigzag(int64_t v) { return (uint64_t(v) << 1) ^ uint64_t(v >> 63); }
+int64_t unzigzag(uint64_t v) { return int64_t(v >> 1) ^ -int64_t(v & 1); }
+bool get_varint(const std::vector<uint8_t>& b, size_t* pos, uint64_t* out) {
+  uint64_t v = 0;
+  for (int shift = 0; shift < 64 && *pos < b.size(); shift += 7) {
+    const uint8_t x = b[(*pos)++];
+    v |= uint64_t(x & 0x7F) << shift;
+    if (!(x & 0x80)) {
+      *out = v;
+      return true;
+    }
+  }
+  return false;
+}
+}  // namespace
+
+// Format: varint cell count; per cell: zigzag varint x, y, z, varint pixel count, pixel
+// indices as varint gaps from the previous (first from 0).
+std::vector<uint8_t> DepthHistoryDelta::encode() const {
+  std::vector<uint8_t> o;
+  put_varint(o, cells.size());
+  for (const Cell& c : cells) {
+    for (int a = 0; a < 3; ++a) put_varint(o, zigzag(c.cell[a]));
+    put_varint(o, c.pixels.size());
+    uint32_t prev = 0;
+    for (uint32_t p : c.pixels) {
+      put_varint(o, p - prev);
+      prev = p;
+    }
+  }
+  return o;
+}
+
+Result<DepthHistoryDelta> DepthHistoryDelta::decode(const std::vector<uint8_t>& bytes) {
+  DepthHistoryDelta d;
+  size_t pos = 0;
+  uint64_t n = 0;
+  auto bad = [](const std::string& m) {
+    return error(ErrorCode::kCorrupt, "depth history delta: " + m);
+  };
+  if (!get_varint(bytes, &pos, &n) || n > bytes.size()) return bad("bad cell count");
+  for (uint64_t i = 0; i < n; ++i) {
+    Cell c;
+    for (int a = 0; a < 3; ++a) {
+      uint64_t v;
+      if (!get_varint(bytes, &pos, &v)) return bad("cell " + std::to_string(i) + " truncated");
+      const int64_t s = unzigzag(v);
+      if (s < INT32_MIN || s > INT32_MAX) return bad("cell " + std::to_string(i) + " out of range");
+      c.cell[a] = int(s);
+    }
+    uint64_t k;
+    if (!get_varint(bytes, &pos, &k) || k > bytes.size())
+      return bad("cell " + std::to_string(i) + " bad pixel count");
+    uint64_t prev = 0;
+    for (uint64_t j = 0; j < k; ++j) {
+      uint64_t gap;
+      if (!get_varint(bytes, &pos, &gap)) return bad("cell " + std::to_string(i) + " truncated");
+      prev += gap;
+      if (prev > UINT32_MAX || (j > 0 && gap == 0))
+        return bad("cell " + std::to_string(i) + " pixel indices not ascending");
+      c.pixels.push_back(uint32_t(prev));
+    }
+    d.cells.push_back(std::move(c));
+  }
+  if (pos != bytes.size()) return bad("trailing bytes");
+  d.digest = fnv1a64(bytes.data(), bytes.size());
+  return d;
+}
+
+DepthHistory::DepthHistory(const DepthHistoryConfig& config)
+    : config_(config), config_status_(config.validate()) {}
+
+Eigen::Vector3i DepthHistory::cell_of(const Eigen::Vector3f& p_W) const {
+  return (p_W / config_.cell_size).array().floor().cast<int>();
+}
+
+const Image<uint8_t>* DepthHistory::image_at(const Eigen::Vector3f& p_W) const {
+  const Eigen::Vector3i c = cell_of(p_W);
+  auto it = cells_.find({c.x(), c.y(), c.z()});
+  return it == cells_.end() ? nullptr : &it->second;
+}
+
+float DepthHistory::invalid_share(const Eigen::Vector3f& p_W) const {
+  const Image<uint8_t>* img = image_at(p_W);
+  if (!img || img->data.empty()) return 0.0f;
+  size_t zeros = 0;
+  for (uint8_t v : img->data) zeros += v == 0;
+  return float(zeros) / float(img->data.size());
+}
+
+std::optional<std::pair<int, int>> DepthHistory::pixel_of(const Eigen::Vector3f& d) const {
+  const float pi = std::numbers::pi_v<float>;
+  const float yaw = std::atan2(d.y(), d.x());
+  const float pitch = std::atan2(d.z(), std::hypot(d.x(), d.y()));
+  const float half = 0.5f * config_.vertical_fov;
+  if (!(pitch >= -half && pitch <= half)) return std::nullopt;
+  int col = int(std::floor((yaw + pi) / (2 * pi) * float(config_.width)));
+  col = ((col % config_.width) + config_.width) % config_.width;  // yaw = pi wraps to column 0
+  int row = int(std::floor((half - pitch) / config_.vertical_fov * float(config_.height)));
+  row = std::clamp(row, 0, config_.height - 1);
+  return std::make_pair(col, row);
+}
+
+Eigen::Vector3f DepthHistory::direction_of(int col, int row) const {
+  const float pi = std::numbers::pi_v<float>;
+  const float yaw = -pi + (float(col) + 0.5f) * 2 * pi / float(config_.width);
+  const float pitch = 0.5f * config_.vertical_fov -
+                      (float(row) + 0.5f) * config_.vertical_fov / float(config_.height);
+  return {std::cos(pitch) * std::cos(yaw), std::cos(pitch) * std::sin(yaw), std::sin(pitch)};
+}
+
+Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
+  if (!config_status_) return config_status_;
+  const PinholeCamera& cam = frame.camera;
+  if (cam.width <= 0 || cam.height <= 0 || !(cam.fx > 0) || !(cam.fy > 0))
+    return error(ErrorCode::kBadInput, "depth history: bad camera intrinsics");
+  if (!frame.depth.same_size(cam.width, cam.height) ||
+      frame.depth.data.size() != size_t(cam.width) * size_t(cam.height))
+    return error(ErrorCode::kBadInput,
+                 "depth history: depth image is " + std::to_string(frame.depth.width) + "x" +
+                     std::to_string(frame.depth.height) + ", the camera " +
+                     std::to_string(cam.width) + "x" + std::to_string(cam.height));
+  const Eigen::Matrix3f R = frame.T_WC.linear();
+  if (!frame.T_WC.matrix().allFinite() ||
+      !(R.transpose() * R).isApprox(Eigen::Matrix3f::Identity(), 1e-3f))
+    return error(ErrorCode::kBadInput, "depth history: pose is not finite and orthonormal");
+  const int n = config_.width * config_.height;
+  std::vector<uint32_t> total(size_t(n), 0), invalid(size_t(n), 0);
+  for (int y = 0; y < cam.height; ++y) {
+    for (int x = 0; x < cam.width; ++x) {
+      const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
+      if (!std::isfinite(d) || d < 0)
+        return error(ErrorCode::kBadInput, "depth history: depth at pixel (" + std::to_string(x) +
+                                               ", " + std::to_string(y) +
+                                               ") is not finite and >= 0");
+      const auto px = pixel_of(R * cam.ray_C(float(x), float(y)));
+      if (!px) continue;
+      const size_t k = size_t(px->second) * size_t(config_.width) + size_t(px->first);
+      ++total[k];
+      if (d == 0.0f) ++invalid[k];
+    }
+  }
+  DepthHistoryDelta delta;
+  DepthHistoryDelta::Cell cell;
+  cell.cell = cell_of(frame.T_WC.translation());
+  const Key key{cell.cell.x(), cell.cell.y(), cell.cell.z()};
+  auto it = cells_.find(key);
+  for (int k = 0; k < n; ++k) {
+    if (invalid[size_t(k)] == 0 ||
+        float(invalid[size_t(k)]) < config_.min_invalid_fraction * float(total[size_t(k)]))
+      continue;
+    if (it != cells_.end() && it->second.data[size_t(k)] == 0) continue;
+    cell.pixels.push_back(uint32_t(k));
+  }
+  if (!cell.pixels.empty()) delta.cells.push_back(std::move(cell));
+  const std::vector<uint8_t> bytes = delta.encode();
+  delta.digest = fnv1a64(bytes.data(), bytes.size());
+  if (Status s = apply_delta(delta); !s) return s;
+  return delta;
+}
+
+Status DepthHistory::apply_delta(const DepthHistoryDelta& delta) {
+  if (!config_status_) return config_status_;
+  const uint32_t n = uint32_t(config_.width * config_.height);
+  for (const auto& c : delta.cells) {
+    for (uint32_t p : c.pixels) {
+      if (p >= n)
+        return error(ErrorCode::kCorrupt, "depth history delta: pixel " + std::to_string(p) +
+                                              " outside the " + std::to_string(config_.width) +
+                                              "x" + std::to_string(config_.height) + " image");
+    }
+  }
+  for (const auto& c : delta.cells) {
+    auto [it, fresh] = cells_.try_emplace({c.cell.x(), c.cell.y(), c.cell.z()});
+    if (fresh) it->second = Image<uint8_t>(config_.width, config_.height, 1);
+    for (uint32_t p : c.pixels) it->second.data[p] = 0;
+  }
+  return Status::ok();
+}
+
+uint64_t DepthHistory::digest() const {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (const auto& [k, img] : cells_) {
+    const int32_t xyz[3] = {std::get<0>(k), std::get<1>(k), std::get<2>(k)};
+    h = fnv1a64(reinterpret_cast<const uint8_t*>(xyz), sizeof xyz, h);
+    h = fnv1a64(img.data.data(), img.data.size(), h);
+  }
+  return h;
+}
+
+}  // namespace semexp::pipeline

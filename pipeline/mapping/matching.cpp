@@ -1,0 +1,206 @@
+#include "pipeline/mapping/matching.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <tuple>
+
+namespace semexp::pipeline {
+
+Status MatchingConfig::validate() const {
+  auto bad = [](const std::string& what) {
+    return error(ErrorCode::kInvalidArgument, "MatchingConfig: " + what);
+  };
+  if (!std::isfinite(iou_threshold) || iou_threshold <= 0.0f || iou_threshold > 1.0f)
+    return bad("iou_threshold must be in (0, 1]");
+  if (!std::isfinite(min_mask_fraction) || min_mask_fraction < 0.0f || min_mask_fraction >= 1.0f)
+    return bad("min_mask_fraction must be in [0, 1)");
+  if (!std::isfinite(min_valid_depth_fraction) || min_valid_depth_fraction < 0.0f ||
+      min_valid_depth_fraction > 1.0f)
+    return bad("min_valid_depth_fraction must be in [0, 1]");
+  if (!std::isfinite(occlusion_tolerance) || occlusion_tolerance < 0.0f)
+    return bad("occlusion_tolerance must be >= 0 m");
+  if (min_visible_pixels < 1) return bad("min_visible_pixels must be >= 1");
+  return Status::ok();
+}
+
+const char* to_string(MatchOutcome o) {
+  switch (o) {
+    case MatchOutcome::kMatched:
+      return "matched";
+    case MatchOutcome::kCreated:
+      return "created";
+    case MatchOutcome::kDiscardedSmall:
+      return "discarded_small";
+    case MatchOutcome::kDiscardedDepth:
+      return "discarded_depth";
+  }
+  return "?";
+}
+
+ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects,
+                                    const PinholeCamera& cam, const Eigen::Isometry3f& T_WC,
+                                    const Image<float>& background_depth,
+                                    const MatchingConfig& config) {
+  ObjectMaskImage out;
+  const int W = cam.width, H = cam.height;
+  out.id = Image<uint32_t>(W, H, 0);
+  out.depth = Image<float>(W, H, 0.0f);
+  const float inf = std::numeric_limits<float>::infinity();
+  Image<float> zbuf(W, H, inf);
+  const Eigen::Isometry3f T_CW = T_WC.inverse();
+  const Eigen::Matrix3f R_CW = T_CW.linear();
+  const float z_near = std::max(cam.d_min, 1e-3f);
+  for (const ObjectMap* obj : objects) {
+    const float r = obj->resolution();
+    const int B = ObjectMap::kBlockSize;
+    const float rad = 0.5f * std::sqrt(3.0f) * r * float(B);
+    const float foot = 0.5f * std::sqrt(2.0f) * r;  // circumscribed half-width of a voxel face
+    const Eigen::Vector3f dx = R_CW.col(0) * r, dy = R_CW.col(1) * r, dz = R_CW.col(2) * r;
+    const uint32_t id = obj->id();
+    for (const Eigen::Vector3i& bc : obj->sorted_block_coords()) {
+      const ObjectMap::Block& blk = *obj->block(bc);
+      const Eigen::Vector3f corner_W = bc.cast<float>() * (r * float(B));
+      const Eigen::Vector3f c_C = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r * B));
+      if (c_C.z() + rad < z_near) continue;
+      if (c_C.z() - rad > z_near) {
+        const float zn = c_C.z() - rad;
+        if (cam.fx * (c_C.x() - rad) / zn + cam.cx > float(W) + 1 &&
+            cam.fx * (c_C.x() - rad) / (c_C.z() + rad) + cam.cx > float(W) + 1)
+          continue;
+        if (cam.fx * (c_C.x() + rad) / zn + cam.cx < -1 &&
+            cam.fx * (c_C.x() + rad) / (c_C.z() + rad) + cam.cx < -1)
+          continue;
+      }
+      const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
+      for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
+        const ObjectVoxel& v = blk.voxels[size_t(i)];
+        if (!obj->is_surface(v)) continue;
+        const Eigen::Vector3f p =
+            base + float(i & 7) * dx + float((i >> 3) & 7) * dy + float(i >> 6) * dz;
+        if (p.z() < z_near) continue;
+        const float inv_z = 1.0f / p.z();
+        const float u = cam.fx * p.x() * inv_z + cam.cx, w = cam.fy * p.y() * inv_z + cam.cy;
+        const float pu = cam.fx * foot * inv_z, pv = cam.fy * foot * inv_z;
+        const int u0 = std::max(0, int(std::ceil(u - pu - 0.5f)));
+        const int u1 = std::min(W - 1, int(std::floor(u + pu + 0.5f)));
+        const int v0 = std::max(0, int(std::ceil(w - pv - 0.5f)));
+        const int v1 = std::min(H - 1, int(std::floor(w + pv + 0.5f)));
+        for (int y = v0; y <= v1; ++y) {
+          for (int x = u0; x <= u1; ++x) {
+            const size_t k = size_t(y) * size_t(W) + size_t(x);
+            // Nearest wins; equal depth goes to the lower id, so the order of objects and
+            // blocks does not matter.
+            if (p.z() < zbuf.data[k] || (p.z() == zbuf.data[k] && id < out.id.data[k])) {
+              zbuf.data[k] = p.z();
+              out.id.data[k] = id;
+            }
+          }
+        }
+      }
+    }
+  }
+  const bool have_bg = !background_depth.empty();
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t k = size_t(y) * size_t(W) + size_t(x);
+      uint32_t& id = out.id.data[k];
+      if (id == 0) continue;
+      const float z = zbuf.data[k];
+      const float bg = have_bg ? background_depth.data[k] : 0.0f;
+      if (bg > 0.0f && z > bg + config.occlusion_tolerance) {
+        id = 0;
+        continue;
+      }
+      out.depth.data[k] = z;
+      auto [it, fresh] = out.visible.try_emplace(id);
+      auto& s = it->second;
+      if (fresh) {
+        s.x0 = x, s.x1 = x + 1, s.y0 = y, s.y1 = y + 1;
+      } else {
+        s.x0 = std::min(s.x0, x), s.x1 = std::max(s.x1, x + 1);
+        s.y1 = y + 1;
+      }
+      ++s.pixels;
+    }
+  }
+  return out;
+}
+
+Status validate_detections(const std::vector<Detection>& detections, const PinholeCamera& cam) {
+  for (size_t i = 0; i < detections.size(); ++i) {
+    const Detection& d = detections[i];
+    const std::string where = "detection " + std::to_string(i);
+    if (d.class_name.empty()) return error(ErrorCode::kBadInput, where + ": empty class name");
+    if (!d.mask.same_size(cam.width, cam.height) ||
+        d.mask.data.size() != size_t(cam.width) * size_t(cam.height))
+      return error(ErrorCode::kBadInput,
+                   where + " (" + d.class_name + "): mask is " + std::to_string(d.mask.width) +
+                       "x" + std::to_string(d.mask.height) + ", the frame " +
+                       std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    if (!std::isfinite(d.confidence) || d.confidence < 0.0f || d.confidence > 1.0f)
+      return error(ErrorCode::kBadInput,
+                   where + " (" + d.class_name + "): confidence must be in [0, 1]");
+  }
+  return Status::ok();
+}
+
+std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
+                                     const DepthFrame& frame, const ObjectMaskImage& rendered,
+                                     const std::map<uint32_t, std::string>& object_class,
+                                     const MatchingConfig& config) {
+  const PinholeCamera& cam = frame.camera;
+  const size_t n_pixels = size_t(cam.width) * size_t(cam.height);
+  std::vector<MatchDecision> out(detections.size());
+  // (iou, detection, object) candidates.
+  std::vector<std::tuple<float, int, uint32_t>> candidates;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    MatchDecision& m = out[i];
+    m.detection = int(i);
+    const Detection& det = detections[i];
+    size_t count = 0, valid = 0;
+    std::map<uint32_t, size_t> inter;
+    for (size_t k = 0; k < n_pixels; ++k) {
+      if (!det.mask.data[k]) continue;
+      ++count;
+      const float d = frame.depth.data[k];
+      if (d >= cam.d_min && d <= cam.d_max) ++valid;
+      if (const uint32_t id = rendered.id.data[k]) ++inter[id];
+    }
+    m.pixels = count;
+    if (count == 0 || float(count) < config.min_mask_fraction * float(n_pixels)) {
+      m.outcome = MatchOutcome::kDiscardedSmall;
+      continue;
+    }
+    if (float(valid) < config.min_valid_depth_fraction * float(count) || valid == 0) {
+      m.outcome = MatchOutcome::kDiscardedDepth;
+      continue;
+    }
+    m.outcome = MatchOutcome::kCreated;
+    for (const auto& [id, in] : inter) {
+      auto cls = object_class.find(id);
+      if (cls == object_class.end() || cls->second != det.class_name) continue;
+      const size_t obj_pixels = rendered.visible.at(id).pixels;
+      const float iou = float(in) / float(count + obj_pixels - in);
+      m.iou = std::max(m.iou, iou);
+      if (iou >= config.iou_threshold) candidates.emplace_back(iou, int(i), id);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+    if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) > std::get<0>(b);
+    if (std::get<1>(a) != std::get<1>(b)) return std::get<1>(a) < std::get<1>(b);
+    return std::get<2>(a) < std::get<2>(b);
+  });
+  std::map<uint32_t, bool> taken;
+  for (const auto& [iou, det, id] : candidates) {
+    MatchDecision& m = out[size_t(det)];
+    if (m.outcome == MatchOutcome::kMatched || taken[id]) continue;
+    taken[id] = true;
+    m.outcome = MatchOutcome::kMatched;
+    m.object_id = id;
+    m.iou = iou;
+  }
+  return out;
+}
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,83 @@
+#pragma once
+// Object matching (paper IV-B1): the known objects are rendered from the current pose into an
+// instance mask (occluded by the background depth and by each other), and each detection is
+// associated with the known object of the same class whose rendered mask overlaps it with the
+// highest IoU above a threshold; otherwise it starts a new object. Pure functions, no state.
+//
+// The "raycast" of the paper is computed by forward projection: every surface voxel of every
+// object (observed, foreground, within one voxel of the zero crossing) is splatted into the
+// image with the footprint of its voxel and z-buffered; the result is the first object
+// surface along each pixel ray, like a raycast, at a fraction of its cost (it touches each
+// surface voxel once instead of marching every pixel through every object).
+
+#include <Eigen/Geometry>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/result.hpp"
+#include "pipeline/mapping/object_frame.hpp"
+#include "pipeline/mapping/object_map.hpp"
+#include "pipeline/types.hpp"
+
+namespace semexp::pipeline {
+
+// A detector's instance: class, confidence and a mask of the frame's size (nonzero = object).
+struct Detection {
+  std::string class_name;
+  float confidence = 1.0f;
+  Image<uint8_t> mask;
+};
+
+struct MatchingConfig {
+  float iou_threshold = 0.5f;             // associate only at or above this mask IoU
+  float min_mask_fraction = 0.01f;        // discard detections smaller than this share of the image
+  float min_valid_depth_fraction = 0.5f;  // discard detections with fewer valid depth pixels
+  float occlusion_tolerance = 0.1f;       // m: an object pixel behind the background depth by more
+                                          // than this is occluded (the background map holds the
+                                          // objects too, at its coarser resolution)
+  int min_visible_pixels = 20;  // an undetected object is "visible" from this many pixels on
+  Status validate() const;
+};
+
+// The rendered instance mask of the known objects from one pose.
+struct ObjectMaskImage {
+  Image<uint32_t> id;  // object id, 0 = no object
+  Image<float> depth;  // planar depth of the visible object surface, 0 = none
+  struct Stats {
+    size_t pixels = 0;
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixel box [x0, x1) x [y0, y1)
+  };
+  std::map<uint32_t, Stats> visible;  // per object with at least one visible pixel
+};
+
+ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects,
+                                    const PinholeCamera& camera, const Eigen::Isometry3f& T_WC,
+                                    const Image<float>& background_depth,
+                                    const MatchingConfig& config);
+
+enum class MatchOutcome { kMatched, kCreated, kDiscardedSmall, kDiscardedDepth };
+const char* to_string(MatchOutcome o);
+
+// What happened to one detection. object_id is 0 for discarded detections (and for created
+// ones until ObjectMaps assigns the new id).
+struct MatchDecision {
+  int detection = 0;
+  MatchOutcome outcome = MatchOutcome::kCreated;
+  uint32_t object_id = 0;
+  float iou = 0.0f;   // with the matched object (best same-class IoU otherwise)
+  size_t pixels = 0;  // mask pixels
+};
+
+// Checks every detection against the frame: mask size, class name, confidence.
+Status validate_detections(const std::vector<Detection>& detections, const PinholeCamera& camera);
+
+// One decision per detection, in detection order. Association is one-to-one: candidate
+// (detection, object) pairs of equal class with IoU >= threshold are taken greedily by
+// decreasing IoU (ties: lower detection index, then lower object id).
+std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
+                                     const DepthFrame& frame, const ObjectMaskImage& rendered,
+                                     const std::map<uint32_t, std::string>& object_class,
+                                     const MatchingConfig& config);
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,264 @@
+#include "pipeline/mapping/object_delta.hpp"
+
+#include <cstring>
+
+namespace semexp::pipeline {
+namespace {
+
+void put_u8(std::vector<uint8_t>& o, uint8_t v) { o.push_back(v); }
+void put_u16(std::vector<uint8_t>& o, uint16_t v) {
+  o.push_back(uint8_t(v));
+  o.push_back(uint8_t(v >> 8));
+}
+void put_u32(std::vector<uint8_t>& o, uint32_t v) {
+  for (int i = 0; i < 4; ++i) o.push_back(uint8_t(v >> (8 * i)));
+}
+void put_u64(std::vector<uint8_t>& o, uint64_t v) {
+  for (int i = 0; i < 8; ++i) o.push_back(uint8_t(v >> (8 * i)));
+}
+void put_f32(std::vector<uint8_t>& o, float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, 4);
+  put_u32(o, u);
+}
+void put_varint(std::vector<uint8_t>& o, uint64_t v) {
+  while (v >= 0x80) {
+    o.push_back(uint8_t(v | 0x80));
+    v >>= 7;
+  }
+  o.push_back(uint8_t(v));
+}
+uint64_t zigzag(int64_t v) { return (uint64_t(v) << 1) ^ uint64_t(v >> 63); }
+int64_t unzigzag(uint64_t v) { return int64_t(v >> 1) ^ -int64_t(v & 1); }
+
+// Bounds-checked reader over untrusted bytes.
+struct Reader {
+  const uint8_t* p;
+  size_t n;
+  size_t pos = 0;
+  bool ok = true;
+  bool need(size_t k) {
+    if (!ok || n - pos < k) ok = false;
+    return ok;
+  }
+  uint8_t u8() { return need(1) ? p[pos++] : 0; }
+  uint16_t u16() {
+    if (!need(2)) return 0;
+    uint16_t v = uint16_t(p[pos] | (p[pos + 1] << 8));
+    pos += 2;
+    return v;
+  }
+  uint32_t u32() {
+    if (!need(4)) return 0;
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= uint32_t(p[pos + size_t(i)]) << (8 * i);
+    pos += 4;
+    return v;
+  }
+  uint64_t u64() {
+    if (!need(8)) return 0;
+    uint64_t v = 0;
+    for (int i = 0; i < 8; ++i) v |= uint64_t(p[pos + size_t(i)]) << (8 * i);
+    pos += 8;
+    return v;
+  }
+  float f32() {
+    const uint32_t u = u32();
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+  }
+  uint64_t varint() {
+    uint64_t v = 0;
+    for (int shift = 0; shift < 64; shift += 7) {
+      const uint8_t b = u8();
+      if (!ok) return 0;
+      v |= uint64_t(b & 0x7F) << shift;
+      if (!(b & 0x80)) return v;
+    }
+    ok = false;
+    return 0;
+  }
+};
+
+void put_entry_fields(std::vector<uint8_t>& o, const ObjectDeltaEntry& e) {
+  put_u32(o, e.object_id);
+  put_varint(o, e.class_name.size());
+  o.insert(o.end(), e.class_name.begin(), e.class_name.end());
+  put_f32(o, e.resolution);
+  put_u8(o, e.created ? 1 : 0);
+  const bool empty = e.extent.isEmpty();
+  for (int a = 0; a < 3; ++a) put_f32(o, empty ? 0.0f : e.extent.min()[a]);
+  for (int a = 0; a < 3; ++a) put_f32(o, empty ? -1.0f : e.extent.max()[a]);
+  put_varint(o, e.payload.size());
+  o.insert(o.end(), e.payload.begin(), e.payload.end());
+}
+
+}  // namespace
+
+uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed) {
+  uint64_t h = seed;
+  for (size_t i = 0; i < size; ++i) {
+    h ^= data[i];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,
+                                           size_t* voxel_count) {
+  std::vector<uint8_t> o;
+  put_varint(o, blocks.size());
+  Eigen::Vector3i prev = Eigen::Vector3i::Zero();
+  size_t count = 0;
+  for (const ObjectMap::Block* b : blocks) {
+    for (int a = 0; a < 3; ++a) put_varint(o, zigzag(int64_t(b->coord[a]) - prev[a]));
+    prev = b->coord;
+    for (int byte = 0; byte < ObjectMap::kBlockVoxels / 8; ++byte) {
+      uint8_t m = 0;
+      for (int bit = 0; bit < 8; ++bit) {
+        if (b->changed.test(size_t(byte * 8 + bit))) m |= uint8_t(1u << bit);
+      }
+      o.push_back(m);
+    }
+    for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
+      if (!b->changed.test(size_t(i))) continue;
+      const ObjectVoxel& v = b->voxels[size_t(i)];
+      put_u16(o, uint16_t(v.tsdf));
+      put_u16(o, v.weight);
+      put_u16(o, v.min_distance_mm);
+      put_u8(o, v.colour.r);
+      put_u8(o, v.colour.g);
+      put_u8(o, v.colour.b);
+      put_u8(o, v.foreground);
+      ++count;
+    }
+  }
+  if (voxel_count) *voxel_count = count;
+  return o;
+}
+
+Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
+                            const std::string& where) {
+  struct Parsed {
+    Eigen::Vector3i coord;
+    std::vector<std::pair<int, ObjectVoxel>> voxels;
+  };
+  Reader r{payload.data(), payload.size()};
+  const uint64_t n = r.varint();
+  if (!r.ok || n > payload.size()) return error(ErrorCode::kCorrupt, where + ": bad block count");
+  std::vector<Parsed> parsed;
+  parsed.reserve(size_t(n));
+  Eigen::Vector3i prev = Eigen::Vector3i::Zero();
+  constexpr int64_t kLimit = 1 << 20;
+  for (uint64_t b = 0; b < n; ++b) {
+    Parsed p;
+    for (int a = 0; a < 3; ++a) {
+      const int64_t c = int64_t(prev[a]) + unzigzag(r.varint());
+      if (!r.ok || c <= -kLimit || c >= kLimit)
+        return error(ErrorCode::kCorrupt, where + ": block " + std::to_string(b) +
+                                              ": coordinate out of range or truncated");
+      p.coord[a] = int(c);
+    }
+    prev = p.coord;
+    if (!r.need(ObjectMap::kBlockVoxels / 8))
+      return error(ErrorCode::kCorrupt,
+                   where + ": block " + std::to_string(b) + ": truncated mask");
+    const uint8_t* mask = r.p + r.pos;
+    r.pos += ObjectMap::kBlockVoxels / 8;
+    for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
+      if (!(mask[i / 8] & (1u << (i % 8)))) continue;
+      ObjectVoxel v;
+      v.tsdf = int16_t(r.u16());
+      v.weight = r.u16();
+      v.min_distance_mm = r.u16();
+      v.colour.r = r.u8();
+      v.colour.g = r.u8();
+      v.colour.b = r.u8();
+      v.foreground = r.u8();
+      if (!r.ok)
+        return error(ErrorCode::kCorrupt,
+                     where + ": block " + std::to_string(b) + ": truncated voxel data");
+      p.voxels.emplace_back(i, v);
+    }
+    parsed.push_back(std::move(p));
+  }
+  if (r.pos != payload.size())
+    return error(ErrorCode::kCorrupt,
+                 where + ": " + std::to_string(payload.size() - r.pos) + " trailing bytes");
+  for (const Parsed& p : parsed) {
+    ObjectMap::Block& blk = map.allocate(p.coord);
+    for (const auto& [i, v] : p.voxels) blk.voxels[size_t(i)] = v;
+  }
+  return Status::ok();
+}
+
+uint64_t entry_digest(const ObjectDeltaEntry& e) {
+  std::vector<uint8_t> o;
+  put_entry_fields(o, e);
+  return fnv1a64(o.data(), o.size());
+}
+
+uint64_t delta_digest(const ObjectsDelta& d) {
+  std::vector<uint8_t> o;
+  put_u64(o, d.version);
+  for (const auto& e : d.entries) put_u64(o, e.digest);
+  return fnv1a64(o.data(), o.size());
+}
+
+std::vector<uint8_t> serialize_objects_delta(const ObjectsDelta& delta) {
+  std::vector<uint8_t> o = {'S', 'X', 'O', 'D', 1};
+  put_u64(o, delta.version);
+  put_varint(o, delta.entries.size());
+  for (const auto& e : delta.entries) {
+    put_entry_fields(o, e);
+    put_varint(o, e.voxels);
+    put_u64(o, e.digest);
+  }
+  put_u64(o, delta.digest);
+  return o;
+}
+
+Result<ObjectsDelta> parse_objects_delta(const std::vector<uint8_t>& bytes) {
+  Reader r{bytes.data(), bytes.size()};
+  const std::string name = "objects delta";
+  if (bytes.size() < 5 || std::memcmp(bytes.data(), "SXOD", 4) != 0)
+    return error(ErrorCode::kBadInput, name + ": bad magic");
+  r.pos = 4;
+  if (r.u8() != 1) return error(ErrorCode::kUnsupported, name + ": unknown format version");
+  ObjectsDelta d;
+  d.version = r.u64();
+  const uint64_t n = r.varint();
+  if (!r.ok || n > bytes.size()) return error(ErrorCode::kCorrupt, name + ": bad entry count");
+  for (uint64_t i = 0; i < n; ++i) {
+    const std::string where = name + ": entry " + std::to_string(i);
+    ObjectDeltaEntry e;
+    e.object_id = r.u32();
+    const uint64_t len = r.varint();
+    if (!r.ok || !r.need(size_t(len))) return error(ErrorCode::kCorrupt, where + ": truncated");
+    e.class_name.assign(reinterpret_cast<const char*>(r.p + r.pos), size_t(len));
+    r.pos += size_t(len);
+    e.resolution = r.f32();
+    e.created = r.u8() != 0;
+    Eigen::Vector3f lo, hi;
+    for (int a = 0; a < 3; ++a) lo[a] = r.f32();
+    for (int a = 0; a < 3; ++a) hi[a] = r.f32();
+    if ((lo.array() <= hi.array()).all()) e.extent = Eigen::AlignedBox3f(lo, hi);
+    const uint64_t plen = r.varint();
+    if (!r.ok || !r.need(size_t(plen))) return error(ErrorCode::kCorrupt, where + ": truncated");
+    e.payload.assign(r.p + r.pos, r.p + r.pos + plen);
+    r.pos += size_t(plen);
+    e.voxels = size_t(r.varint());
+    e.digest = r.u64();
+    if (!r.ok) return error(ErrorCode::kCorrupt, where + ": truncated");
+    if (entry_digest(e) != e.digest) return error(ErrorCode::kCorrupt, where + ": digest mismatch");
+    d.entries.push_back(std::move(e));
+  }
+  d.digest = r.u64();
+  if (!r.ok) return error(ErrorCode::kCorrupt, name + ": truncated");
+  if (r.pos != bytes.size()) return error(ErrorCode::kCorrupt, name + ": trailing bytes");
+  if (delta_digest(d) != d.digest) return error(ErrorCode::kCorrupt, name + ": digest mismatch");
+  return d;
+}
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,410 @@
+#include "pipeline/mapping/object_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "pipeline/mapping/marching_cubes.hpp"
+
+namespace semexp::pipeline {
+
+Status ObjectMapConfig::validate() const {
+  auto bad = [](const std::string& what) {
+    return error(ErrorCode::kInvalidArgument, "ObjectMapConfig: " + what);
+  };
+  auto ok_res = [](float r) { return std::isfinite(r) && r >= 0.001f && r <= 1.0f; };
+  if (!ok_res(default_resolution)) return bad("default_resolution must be in [0.001, 1] m");
+  for (const auto& [name, r] : class_resolution) {
+    if (name.empty()) return bad("class_resolution: empty class name");
+    if (!ok_res(r)) return bad("class_resolution[" + name + "] must be in [0.001, 1] m");
+  }
+  if (!std::isfinite(truncation_voxels) || truncation_voxels < 1.0f || truncation_voxels > 64.0f)
+    return bad("truncation_voxels must be in [1, 64]");
+  if (max_weight < 1 || max_weight > 65535) return bad("max_weight must be in [1, 65535]");
+  if (!std::isfinite(margin) || margin < 0.0f || margin > 10.0f)
+    return bad("margin must be in [0, 10] m");
+  if (!std::isfinite(foreground_threshold) || foreground_threshold < 0.0f ||
+      foreground_threshold > 1.0f)
+    return bad("foreground_threshold must be in [0, 1]");
+  return Status::ok();
+}
+
+uint64_t object_block_key(const Eigen::Vector3i& b) {
+  auto f = [](int x) { return uint64_t(uint32_t(x + (1 << 20)) & 0x1FFFFFu); };
+  return (f(b.x()) << 42) | (f(b.y()) << 21) | f(b.z());
+}
+
+ObjectMap::ObjectMap(uint32_t id, std::string class_name, float resolution,
+                     const ObjectMapConfig& config)
+    : id_(id),
+      class_name_(std::move(class_name)),
+      resolution_(resolution),
+      truncation_(config.truncation_voxels * resolution),
+      config_(config) {}
+
+bool ObjectMap::is_surface(const ObjectVoxel& v) const {
+  return v.observed() && v.foreground_probability() + 1e-6f >= config_.foreground_threshold &&
+         std::abs(v.tsdf_value()) * truncation_ < resolution_;
+}
+
+const ObjectMap::Block* ObjectMap::block(const Eigen::Vector3i& b) const {
+  auto it = index_.find(object_block_key(b));
+  return it == index_.end() ? nullptr : blocks_[it->second].get();
+}
+
+const ObjectVoxel* ObjectMap::voxel(const Eigen::Vector3i& v) const {
+  const Block* b = block({v.x() >> 3, v.y() >> 3, v.z() >> 3});
+  return b ? &b->voxels[size_t(voxel_index(v.x() & 7, v.y() & 7, v.z() & 7))] : nullptr;
+}
+
+std::vector<Eigen::Vector3i> ObjectMap::sorted_block_coords() const {
+  std::vector<Eigen::Vector3i> out;
+  out.reserve(blocks_.size());
+  for (const auto& b : blocks_) out.push_back(b->coord);
+  std::sort(out.begin(), out.end(), [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return out;
+}
+
+ObjectSurfaceStats ObjectMap::surface_stats(float distance) const {
+  ObjectSurfaceStats s;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  // Sorted order keeps the floating-point sum independent of allocation order.
+  for (const Eigen::Vector3i& bc : sorted_block_coords()) {
+    const Block& b = *block(bc);
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      const ObjectVoxel& v = b.voxels[size_t(i)];
+      if (!is_surface(v)) continue;
+      const Eigen::Vector3i vi =
+          b.coord * kBlockSize + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+      sum += voxel_centre(vi).cast<double>();
+      ++s.voxels;
+      s.max_min_distance = std::max(s.max_min_distance, v.min_distance());
+      if (v.min_distance() <= distance) ++s.within;
+    }
+  }
+  if (s.voxels > 0) s.centroid = (sum / double(s.voxels)).cast<float>();
+  return s;
+}
+
+namespace {
+
+// Ray / box slab test; returns [s0, s1] or nothing.
+bool clip_ray(const Eigen::AlignedBox3f& box, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
+              float* s0, float* s1) {
+  if (box.isEmpty()) return false;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12f) {
+      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
+      continue;
+    }
+    float ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    *s0 = std::max(*s0, ta);
+    *s1 = std::min(*s1, tb);
+  }
+  return *s0 <= *s1;
+}
+
+}  // namespace
+
+std::optional<ObjectHit> ObjectMap::raycast(const Eigen::Vector3f& origin_W,
+                                            const Eigen::Vector3f& dir_W, float t_max) const {
+  const float n = dir_W.norm();
+  if (!(n > 0.0f) || !std::isfinite(n) || !(t_max > 0.0f)) return std::nullopt;
+  const Eigen::Vector3f d = dir_W / n;
+  float s0 = 0.0f, s1 = t_max * n;
+  if (!clip_ray(bounds_, origin_W, d, &s0, &s1)) return std::nullopt;
+  const float r = resolution_;
+  const float block_m = r * kBlockSize;
+
+  // Trilinear TSDF (metres) at p, only if all 8 neighbours are observed.
+  auto sample = [&](const Eigen::Vector3f& p, float* f) {
+    const Eigen::Vector3f g = p / r - Eigen::Vector3f::Constant(0.5f);
+    const Eigen::Vector3f fl = g.array().floor();
+    const Eigen::Vector3i i0 = fl.cast<int>();
+    const Eigen::Vector3f w = g - fl;
+    float acc = 0.0f;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3i o(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+      const ObjectVoxel* v = voxel(i0 + o);
+      if (!v || !v->observed()) return false;
+      const float wc =
+          (o.x() ? w.x() : 1 - w.x()) * (o.y() ? w.y() : 1 - w.y()) * (o.z() ? w.z() : 1 - w.z());
+      acc += wc * v->tsdf_value();
+    }
+    *f = acc * truncation_;
+    return true;
+  };
+
+  bool have_prev = false;
+  float f_prev = 0.0f, s_prev = 0.0f;
+  float s = s0;
+  while (s <= s1) {
+    const Eigen::Vector3f p = origin_W + s * d;
+    const Eigen::Vector3i vi = (p / r).array().floor().cast<int>();
+    const Eigen::Vector3i bi(vi.x() >> 3, vi.y() >> 3, vi.z() >> 3);
+    if (!block(bi)) {
+      // Skip the unallocated block: step to its exit.
+      Eigen::AlignedBox3f bb(bi.cast<float>() * block_m,
+                             (bi + Eigen::Vector3i::Ones()).cast<float>() * block_m);
+      float e0 = -std::numeric_limits<float>::infinity(),
+            e1 = std::numeric_limits<float>::infinity();
+      clip_ray(bb, p, d, &e0, &e1);
+      s += std::max(e1, 0.0f) + 0.25f * r;
+      have_prev = false;
+      continue;
+    }
+    float f;
+    if (!sample(p, &f)) {
+      have_prev = false;
+      s += 0.5f * r;
+      continue;
+    }
+    if (have_prev && f_prev > 0.0f && f <= 0.0f) {
+      const float sh = s_prev + (s - s_prev) * f_prev / (f_prev - f);
+      const Eigen::Vector3f ph = origin_W + sh * d;
+      const ObjectVoxel* v = voxel((ph / r).array().floor().cast<int>());
+      if (v && v->observed() &&
+          v->foreground_probability() + 1e-6f >= config_.foreground_threshold) {
+        return ObjectHit{sh / n, ph, v->min_distance(), id_};
+      }
+    }
+    have_prev = true;
+    f_prev = f;
+    s_prev = s;
+    s += f > 0.0f ? std::max(0.5f * r, 0.8f * f) : 0.5f * r;
+  }
+  return std::nullopt;
+}
+
+namespace {
+
+class ObjectMcVolume final : public McVolume {
+ public:
+  explicit ObjectMcVolume(const ObjectMap& map) : map_(map) {}
+  bool sample(const Eigen::Vector3i& v, McSample* out) const override {
+    const ObjectVoxel* x = map_.voxel(v);
+    if (!x || !x->observed() ||
+        x->foreground_probability() + 1e-6f < map_.config().foreground_threshold)
+      return false;
+    out->sdf = x->tsdf_value() * map_.truncation();
+    out->colour = x->colour;
+    out->min_distance = x->min_distance();
+    return true;
+  }
+
+ private:
+  const ObjectMap& map_;
+};
+
+}  // namespace
+
+TriangleMesh ObjectMap::mesh() const {
+  return marching_cubes(ObjectMcVolume(*this), sorted_block_coords(), kBlockSize, resolution_);
+}
+
+ObjectMap::Block& ObjectMap::allocate(const Eigen::Vector3i& b) {
+  const uint64_t key = object_block_key(b);
+  auto [it, inserted] = index_.emplace(key, uint32_t(blocks_.size()));
+  if (inserted) {
+    auto blk = std::make_unique<Block>();
+    blk->coord = b;
+    blocks_.push_back(std::move(blk));
+    const float block_m = resolution_ * kBlockSize;
+    bounds_.extend(b.cast<float>() * block_m);
+    bounds_.extend((b + Eigen::Vector3i::Ones()).cast<float>() * block_m);
+  }
+  return *blocks_[it->second];
+}
+
+void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t>& labels, int x0,
+                                    int y0, int x1, int y1, bool new_object) {
+  const PinholeCamera& cam = frame.camera;
+  const Eigen::Vector3f o_W = frame.T_WC.translation();
+  auto point = [&](int x, int y, Eigen::Vector3f* p) {
+    const float d = frame.depth.at(x, y);
+    if (!(d >= cam.d_min && d <= cam.d_max)) return false;
+    *p = frame.T_WC * (d * cam.ray_C(float(x), float(y)));
+    return true;
+  };
+  if (new_object) {
+    extent_.setEmpty();
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) {
+        Eigen::Vector3f p;
+        if (labels.at(x, y) == uint8_t(PixelLabel::kForeground) && point(x, y, &p))
+          extent_.extend(p);
+      }
+    }
+    if (extent_.isEmpty()) return;
+  }
+  const float block_m = resolution_ * kBlockSize;
+  const float step = std::min(truncation_, 0.5f * block_m);
+  const float margin = config_.margin;
+  Eigen::AlignedBox3f grown = extent_;
+  uint64_t last_key = ~uint64_t(0);
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) {
+      Eigen::Vector3f p;
+      if (labels.at(x, y) == uint8_t(PixelLabel::kSkip) || !point(x, y, &p)) continue;
+      if (extent_.exteriorDistance(p) > margin) continue;
+      grown.extend(p);
+      const Eigen::Vector3f dir = (p - o_W).normalized();
+      for (float s = -truncation_; s <= truncation_ + 1e-6f; s += step) {
+        const Eigen::Vector3f q = p + s * dir;
+        const Eigen::Vector3i b = (q / block_m).array().floor().cast<int>();
+        const uint64_t key = object_block_key(b);
+        if (key == last_key) continue;
+        last_key = key;
+        allocate(b);
+      }
+    }
+  }
+  extent_ = grown;
+}
+
+size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
+                            int x1, int y1) {
+  const PinholeCamera& cam = frame.camera;
+  const Eigen::Isometry3f T_CW = frame.T_WC.inverse();
+  const Eigen::Matrix3f R_CW = T_CW.linear();
+  const float r = resolution_;
+  const float trunc = truncation_;
+  const float inv_trunc = 1.0f / trunc;
+  const float rad = 0.5f * std::sqrt(3.0f) * r * kBlockSize;
+  const bool colour = !frame.rgb.empty();
+  const int max_w = config_.max_weight;
+  const Eigen::Vector3f dx = R_CW.col(0) * r, dy = R_CW.col(1) * r, dz = R_CW.col(2) * r;
+  size_t changed = 0;
+
+  for (auto& bp : blocks_) {
+    Block& blk = *bp;
+    const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * kBlockSize);
+    const Eigen::Vector3f c_C =
+        T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r * kBlockSize));
+    if (c_C.z() + rad < cam.d_min) continue;
+    int bx0 = x0, bx1 = x1, by0 = y0, by1 = y1;
+    if (c_C.z() - rad > 1e-3f) {
+      // Conservative pixel box of the block's bounding sphere.
+      const float zn = c_C.z() - rad, zf = c_C.z() + rad;
+      auto lo = [&](float a, float f, float cc) {
+        return cc + f * std::min((a - rad) / zn, (a - rad) / zf);
+      };
+      auto hi = [&](float a, float f, float cc) {
+        return cc + f * std::max((a + rad) / zn, (a + rad) / zf);
+      };
+      bx0 = std::max(x0, int(std::floor(lo(c_C.x(), cam.fx, cam.cx))));
+      bx1 = std::min(x1, int(std::ceil(hi(c_C.x(), cam.fx, cam.cx))) + 1);
+      by0 = std::max(y0, int(std::floor(lo(c_C.y(), cam.fy, cam.cy))));
+      by1 = std::min(y1, int(std::ceil(hi(c_C.y(), cam.fy, cam.cy))) + 1);
+      if (bx0 >= bx1 || by0 >= by1) continue;
+    }
+    const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
+    int i = 0;
+    for (int z = 0; z < kBlockSize; ++z) {
+      for (int y = 0; y < kBlockSize; ++y) {
+        Eigen::Vector3f p = base + float(z) * dz + float(y) * dy;
+        for (int x = 0; x < kBlockSize; ++x, ++i, p += dx) {
+          if (p.z() < 1e-4f) continue;
+          const float inv_z = 1.0f / p.z();
+          const int u = int(std::floor(cam.fx * p.x() * inv_z + cam.cx + 0.5f));
+          const int v = int(std::floor(cam.fy * p.y() * inv_z + cam.cy + 0.5f));
+          if (u < bx0 || u >= bx1 || v < by0 || v >= by1) continue;
+          const uint8_t label = labels.data[size_t(v) * size_t(labels.width) + size_t(u)];
+          if (label == uint8_t(PixelLabel::kSkip)) continue;
+          const float d = frame.depth.data[size_t(v) * size_t(frame.depth.width) + size_t(u)];
+          if (!(d >= cam.d_min && d <= cam.d_max)) continue;
+          const float range = p.norm();
+          const float sdf = (d - p.z()) * range * inv_z;
+          if (sdf < -trunc) continue;
+          ObjectVoxel& vox = blk.voxels[size_t(i)];
+          const ObjectVoxel before = vox;
+          const float w = float(vox.weight);
+          const float inv_w1 = 1.0f / (w + 1.0f);
+          const float tsdf = std::min(1.0f, sdf * inv_trunc);
+          vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
+          vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
+          if (sdf < trunc) {
+            // Colour and foreground are only measured near the surface; the first such
+            // measurement (no minimum distance yet) replaces the initial values, later ones
+            // are averaged with the voxel's weight.
+            const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
+            const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
+            if (colour) {
+              const Rgb8 m = frame.rgb.data[size_t(v) * size_t(frame.rgb.width) + size_t(u)];
+              auto avg = [&](uint8_t a, uint8_t b) {
+                return uint8_t(std::lrint(float(a) + (float(b) - float(a)) * inv_near));
+              };
+              vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
+            }
+            vox.min_distance_mm =
+                std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
+            if (label != uint8_t(PixelLabel::kNoForeground)) {
+              const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
+              const float fg = float(vox.foreground);
+              vox.foreground = uint8_t(std::clamp(std::lrint(fg + (m - fg) * inv_near), 0L, 255L));
+            }
+          }
+          if (!(vox == before)) {
+            blk.changed.set(size_t(i));
+            ++changed;
+          }
+        }
+      }
+    }
+  }
+  return changed;
+}
+
+void ObjectMap::drop_unobserved_blocks(size_t first_new_block) {
+  size_t keep = first_new_block;
+  for (size_t i = first_new_block; i < blocks_.size(); ++i) {
+    bool any = false;
+    for (const ObjectVoxel& v : blocks_[i]->voxels) {
+      if (v.observed()) {
+        any = true;
+        break;
+      }
+    }
+    if (any) {
+      if (keep != i) blocks_[keep] = std::move(blocks_[i]);
+      ++keep;
+    } else {
+      index_.erase(object_block_key(blocks_[i]->coord));
+    }
+  }
+  blocks_.resize(keep);
+  for (size_t i = first_new_block; i < blocks_.size(); ++i) {
+    index_[object_block_key(blocks_[i]->coord)] = uint32_t(i);
+  }
+  recompute_bounds();
+}
+
+std::vector<const ObjectMap::Block*> ObjectMap::changed_blocks() const {
+  std::vector<const Block*> out;
+  for (const auto& b : blocks_) {
+    if (b->changed.any()) out.push_back(b.get());
+  }
+  std::sort(out.begin(), out.end(), [](const Block* a, const Block* b) {
+    return std::lexicographical_compare(a->coord.data(), a->coord.data() + 3, b->coord.data(),
+                                        b->coord.data() + 3);
+  });
+  return out;
+}
+
+void ObjectMap::clear_changes() {
+  for (auto& b : blocks_) b->changed.reset();
+}
+
+void ObjectMap::recompute_bounds() {
+  bounds_.setEmpty();
+  const float block_m = resolution_ * kBlockSize;
+  for (const auto& b : blocks_) {
+    bounds_.extend(b->coord.cast<float>() * block_m);
+    bounds_.extend((b->coord + Eigen::Vector3i::Ones()).cast<float>() * block_m);
+  }
+}
+
+}  // namespace semexp::pipeline

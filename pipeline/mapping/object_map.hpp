@@ -1,0 +1,159 @@
+#pragma once
+// One object instance's TSDF map (paper IV-B): sparse blocks of 8^3 voxels at the object's
+// class resolution, allocated only where the object's surface was measured, so the map is
+// sized to the object and not to a power of two. Voxel (x, y, z) covers
+// [x r, (x + 1) r) x ... in the world frame (grids of all objects are aligned with the world
+// origin); block b holds voxels 8 b .. 8 b + 7 on each axis.
+//
+// Not thread safe for concurrent mutation; const methods may run concurrently.
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <bitset>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "common/result.hpp"
+#include "pipeline/mapping/mesh.hpp"
+#include "pipeline/mapping/object_frame.hpp"
+#include "pipeline/mapping/object_voxel.hpp"
+
+namespace semexp::pipeline {
+
+struct ObjectMapConfig {
+  float default_resolution = 0.02f;  // m, for classes not listed below
+  std::map<std::string, float> class_resolution = {{"chair", 0.02f}};  // paper Table I r_chair
+  float truncation_voxels = 4.0f;  // TSDF band half-width, in voxels of the object
+  int max_weight = 100;            // integration weight cap (older frames fade beyond it)
+  float margin = 0.15f;  // m: a measured point joins an existing object only this close to its
+                         // extent (limits mask bleed onto the background behind it)
+  float foreground_threshold = 0.5f;  // voxels below it are not surface (mesh, raycast, masks)
+
+  float resolution_for(const std::string& class_name) const {
+    auto it = class_resolution.find(class_name);
+    return it == class_resolution.end() ? default_resolution : it->second;
+  }
+  Status validate() const;
+};
+
+// A ray hit on an object surface: distance along the (unit) ray, the point, the minimum range
+// the surface there was observed from (m, +inf if never near), the object.
+struct ObjectHit {
+  float t = 0.0f;
+  Eigen::Vector3f p_W = Eigen::Vector3f::Zero();
+  float min_distance = 0.0f;
+  uint32_t object_id = 0;
+};
+
+// Summary of the observed surface voxels (weight > 0, |sdf| < one voxel, foreground at or above
+// the threshold) for the planner: "finished" means max_min_distance <= d_obj.
+struct ObjectSurfaceStats {
+  size_t voxels = 0;
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();  // p_W, mean of surface voxel centres
+  float max_min_distance = 0.0f;  // the worst surface voxel's minimum observed range (m)
+  size_t within = 0;              // surface voxels observed from at most the queried distance
+};
+
+// Per pixel integration label for one object in one frame.
+enum class PixelLabel : uint8_t {
+  kSkip = 0,
+  kBackground = 1,    // depth and colour, foreground measurement 0 (not in the detection)
+  kForeground = 2,    // depth and colour, foreground measurement 1 (in the detection mask)
+  kNoForeground = 3,  // depth and colour only (visible but undetected object)
+};
+
+class ObjectMap {
+ public:
+  static constexpr int kBlockSize = 8;
+  static constexpr int kBlockVoxels = kBlockSize * kBlockSize * kBlockSize;
+
+  struct Block {
+    Eigen::Vector3i coord = Eigen::Vector3i::Zero();
+    std::array<ObjectVoxel, kBlockVoxels> voxels{};
+    std::bitset<kBlockVoxels> changed;  // voxels changed since the last take_changes()
+  };
+  static int voxel_index(int x, int y, int z) { return x + kBlockSize * (y + kBlockSize * z); }
+
+  ObjectMap(uint32_t id, std::string class_name, float resolution, const ObjectMapConfig& config);
+
+  uint32_t id() const { return id_; }
+  const std::string& class_name() const { return class_name_; }
+  float resolution() const { return resolution_; }
+  float truncation() const { return truncation_; }  // m
+  const ObjectMapConfig& config() const { return config_; }
+
+  // Union of the allocated blocks (empty box if none).
+  Eigen::AlignedBox3f bounds() const { return bounds_; }
+  // The volume accepted as this object so far (measured points, grown by at most `margin` per
+  // frame); new measurements farther than `margin` from it are ignored.
+  const Eigen::AlignedBox3f& extent() const { return extent_; }
+  void set_extent(const Eigen::AlignedBox3f& e) { extent_ = e; }
+
+  ObjectSurfaceStats surface_stats(float distance = 0.0f) const;
+  Eigen::Vector3f centroid() const { return surface_stats().centroid; }
+  // The largest minimum observed range over the surface voxels (0 if none): the object is
+  // observed well enough for the planner when this is at most d_obj.
+  float min_observed_distance_max() const { return surface_stats().max_min_distance; }
+  bool is_surface(const ObjectVoxel& v) const;
+
+  // First zero crossing (outside to inside) along origin_W + t dir_W, t in [0, t_max];
+  // dir_W need not be normalised (t is then in its units). Trilinear TSDF, only where all 8
+  // neighbours are observed and the nearest voxel is foreground.
+  std::optional<ObjectHit> raycast(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
+                                   float t_max) const;
+
+  // Marching cubes of the zero level set over observed foreground voxels, vertex colours and
+  // minimum observed distance interpolated along the edges (see marching_cubes.hpp).
+  TriangleMesh mesh() const;
+
+  // Voxel access; nullptr where no block is allocated.
+  const ObjectVoxel* voxel(const Eigen::Vector3i& v) const;
+  const Block* block(const Eigen::Vector3i& b) const;
+  size_t block_count() const { return blocks_.size(); }
+  std::vector<Eigen::Vector3i> sorted_block_coords() const;  // lexicographic (x, y, z)
+  Eigen::Vector3f voxel_centre(const Eigen::Vector3i& v) const {
+    return (v.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * resolution_;
+  }
+
+  // --- Mutation, used by ObjectMaps (integration) and by delta replay. ---
+  Block& allocate(const Eigen::Vector3i& b);
+  // Allocates the blocks covering the TSDF band around the measured points of the labelled
+  // pixels inside [x0, x1) x [y0, y1). A new object first takes the bounding box of its
+  // points as extent; then only points within `margin` of the extent are used, and the extent
+  // grows to include them.
+  void allocate_from_frame(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
+                           int x1, int y1, bool new_object);
+  // Projective TSDF update (weighted averages) of every allocated voxel whose pixel is
+  // labelled; marks changed voxels. Returns the number of voxels whose value changed.
+  size_t integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0, int x1,
+                   int y1);
+  // Drops blocks allocated since `first_new_block` that hold no observed voxel (so the block
+  // set is exactly what deltas reproduce), and recomputes bounds.
+  void drop_unobserved_blocks(size_t first_new_block);
+  // Blocks with changed voxels, sorted; clears the change marks.
+  std::vector<const Block*> changed_blocks() const;
+  void clear_changes();
+  void recompute_bounds();
+
+ private:
+  uint32_t id_;
+  std::string class_name_;
+  float resolution_;
+  float truncation_;
+  ObjectMapConfig config_;
+  std::vector<std::unique_ptr<Block>> blocks_;
+  std::unordered_map<uint64_t, uint32_t> index_;  // block key -> blocks_ index (lookup only)
+  Eigen::AlignedBox3f bounds_;
+  Eigen::AlignedBox3f extent_;
+};
+
+// Packs a block coordinate (each axis within +-2^20) into a hash key.
+uint64_t object_block_key(const Eigen::Vector3i& b);
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,1 @@
+semexp_test(NAME test_pipeline_objects LIBS semexp_pipeline)

@@ -1,0 +1,266 @@
+#include "pipeline/mapping/matching.hpp"
+
+#include <gtest/gtest.h>
+
+#include "pipeline/mapping/object_maps.hpp"
+#include "tests/pipeline/objects/synthetic.hpp"
+
+namespace semexp::pipeline {
+namespace {
+
+using test::detection_of;
+using test::look_at;
+using test::render;
+using test::Shape;
+
+// Signed distance to an axis-aligned box.
+float box_distance(const Shape& b, const Eigen::Vector3f& p) {
+  const Eigen::Vector3f c = 0.5f * (b.a + b.b), h = 0.5f * (b.b - b.a);
+  const Eigen::Vector3f q = (p - c).cwiseAbs() - h;
+  return q.cwiseMax(0.0f).norm() + std::min(q.maxCoeff(), 0.0f);
+}
+
+// Two chairs (boxes): A in front, B behind it and partly hidden by it, and a wall.
+struct TwoChairs {
+  std::vector<Shape> shapes = {
+      Shape::box({4.0f, -4.0f, 0.0f}, {4.1f, 4.0f, 3.0f}, 0, {80, 80, 80}),
+      Shape::box({2.0f, -0.45f, 0.0f}, {2.4f, -0.05f, 0.8f}, 1, {200, 30, 30}),
+      Shape::box({2.9f, -0.25f, 0.0f}, {3.3f, 0.35f, 0.9f}, 2, {30, 200, 30})};
+  Eigen::Isometry3f pose(int i) const {
+    const float y = -0.2f + 0.08f * float(i);
+    return look_at({0.2f, y, 0.9f}, {3.0f, y, 0.4f});
+  }
+};
+
+TEST(Matching, ConfigValidation) {
+  EXPECT_TRUE(MatchingConfig{}.validate().is_ok());
+  MatchingConfig c;
+  c.iou_threshold = 0.0f;
+  EXPECT_NE(c.validate().message().find("iou_threshold"), std::string::npos);
+  c = {};
+  c.min_mask_fraction = 1.0f;
+  EXPECT_NE(c.validate().message().find("min_mask_fraction"), std::string::npos);
+  ObjectMaps maps(ObjectMapConfig{}, c);
+  const auto r = render(TwoChairs{}.shapes, TwoChairs{}.pose(0));
+  EXPECT_EQ(maps.integrate(r.frame, {}, {}).status().code(), ErrorCode::kInvalidArgument);
+}
+
+TEST(Matching, TwoChairsWithOcclusionAreMatchedOverASequence) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  std::map<uint32_t, uint32_t> object_of_instance;
+  for (int i = 0; i < 6; ++i) {
+    const auto r = render(scene.shapes, scene.pose(i));
+    // Alternate the detection order: association must not depend on it.
+    std::vector<uint32_t> order = i % 2 ? std::vector<uint32_t>{2, 1} : std::vector<uint32_t>{1, 2};
+    std::vector<Detection> dets;
+    for (uint32_t inst : order) dets.push_back(detection_of(r, inst, "chair"));
+    auto up = maps.integrate(r.frame, dets, r.frame.depth);
+    ASSERT_TRUE(up.is_ok()) << up.status().message();
+    ASSERT_EQ(up->decisions.size(), 2u);
+    for (size_t k = 0; k < 2; ++k) {
+      const MatchDecision& m = up->decisions[k];
+      ASSERT_NE(m.object_id, 0u);
+      if (i == 0) {
+        EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
+        object_of_instance[order[k]] = m.object_id;
+      } else {
+        EXPECT_EQ(m.outcome, MatchOutcome::kMatched) << "frame " << i << " det " << k;
+        EXPECT_EQ(m.object_id, object_of_instance[order[k]]) << "frame " << i;
+        EXPECT_GE(m.iou, 0.5f);
+      }
+    }
+    EXPECT_EQ(maps.objects().size(), 2u) << "frame " << i;
+  }
+  ASSERT_EQ(maps.objects().size(), 2u);
+  // Each object's surface lies on its own box: the occluded chair B took nothing of A.
+  for (const auto& [inst, id] : object_of_instance) {
+    const ObjectMap* obj = maps.find(id);
+    ASSERT_NE(obj, nullptr);
+    const Shape& own = scene.shapes[inst];
+    const Shape& other = scene.shapes[inst == 1 ? 2 : 1];
+    const TriangleMesh m = obj->mesh();
+    ASSERT_GT(m.vertices.size(), 100u);
+    size_t on_own = 0;
+    for (const auto& v : m.vertices) {
+      EXPECT_GT(box_distance(other, v), 0.05f)
+          << "object " << id << " has a vertex on the other chair";
+      on_own += std::abs(box_distance(own, v)) < 0.03f;
+    }
+    EXPECT_GE(on_own, m.vertices.size() * 95 / 100) << "object " << id;
+  }
+}
+
+TEST(Matching, RenderedMaskRespectsOcclusion) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  const auto r = render(scene.shapes, scene.pose(0));
+  ASSERT_TRUE(maps.integrate(r.frame, {detection_of(r, 1, "chair"), detection_of(r, 2, "chair")},
+                             r.frame.depth)
+                  .is_ok());
+  const auto r2 = render(scene.shapes, scene.pose(1));
+  const ObjectMaskImage masks = maps.render(r2.frame.camera, r2.frame.T_WC, r2.frame.depth);
+  // Compare with the true instance image: the rendered masks agree on most pixels and never
+  // show the hidden chair where the front chair is.
+  size_t agree = 0, union_px = 0;
+  for (size_t k = 0; k < masks.id.data.size(); ++k) {
+    const uint32_t truth = r2.instance.data[k];
+    const uint32_t got = masks.id.data[k];
+    if (truth == 0 && got == 0) continue;
+    ++union_px;
+    agree += (truth == 1 && got == 1) || (truth == 2 && got == 2);
+    if (truth == 1) {
+      EXPECT_NE(got, 2u);
+    }
+  }
+  EXPECT_GE(double(agree) / double(union_px), 0.85);
+  // Without background occlusion, a wall in front would not hide them; with a wall-like
+  // background depth of 1 m everywhere they are all hidden.
+  Image<float> near_wall(320, 240, 1.0f);
+  EXPECT_TRUE(maps.render(r2.frame.camera, r2.frame.T_WC, near_wall).visible.empty());
+}
+
+TEST(Matching, DetectionOfAnotherClassDoesNotMatch) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  auto r = render(scene.shapes, scene.pose(0));
+  ASSERT_TRUE(maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth).is_ok());
+  r = render(scene.shapes, scene.pose(1));
+  auto up = maps.integrate(r.frame, {detection_of(r, 1, "table")}, r.frame.depth);
+  ASSERT_TRUE(up.is_ok());
+  EXPECT_EQ(up->decisions[0].outcome, MatchOutcome::kCreated);
+  EXPECT_EQ(up->decisions[0].iou, 0.0f);
+  ASSERT_EQ(maps.objects().size(), 2u);
+  EXPECT_EQ(maps.objects()[1]->class_name(), "table");
+  // The chair, visible but not detected as a chair, was integrated without foreground.
+  EXPECT_EQ(up->undetected_visible, std::vector<uint32_t>{1});
+}
+
+TEST(Matching, UndetectedVisibleObjectGetsDepthButNoForeground) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  for (int i = 0; i < 3; ++i) {
+    const auto r = render(scene.shapes, scene.pose(i));
+    ASSERT_TRUE(maps.integrate(r.frame, {detection_of(r, 1, "chair"), detection_of(r, 2, "chair")},
+                               r.frame.depth)
+                    .is_ok());
+  }
+  ASSERT_EQ(maps.objects().size(), 2u);
+  // Snapshot chair A's voxels.
+  const ObjectMap& a = *maps.find(1);
+  std::map<std::array<int, 3>, std::array<ObjectVoxel, 512>> before;
+  for (const auto& bc : a.sorted_block_coords())
+    before[{bc.x(), bc.y(), bc.z()}] = a.block(bc)->voxels;
+  const auto r = render(scene.shapes, scene.pose(3));
+  auto up = maps.integrate(r.frame, {detection_of(r, 2, "chair")}, r.frame.depth);
+  ASSERT_TRUE(up.is_ok());
+  EXPECT_EQ(up->undetected_visible, std::vector<uint32_t>{1});
+  ASSERT_EQ(maps.objects().size(), 2u);
+  size_t weight_up = 0, compared = 0;
+  for (const auto& bc : a.sorted_block_coords()) {
+    auto it = before.find({bc.x(), bc.y(), bc.z()});
+    const auto& now = a.block(bc)->voxels;
+    for (int i = 0; i < 512; ++i) {
+      const ObjectVoxel old = it == before.end() ? ObjectVoxel{} : it->second[size_t(i)];
+      EXPECT_EQ(now[size_t(i)].foreground, old.foreground);
+      weight_up += now[size_t(i)].weight > old.weight;
+      ++compared;
+    }
+  }
+  EXPECT_GT(weight_up, 1000u) << "depth was integrated into the undetected chair";
+  // The delta holds an entry for it too.
+  bool has_a = false;
+  for (const auto& e : up->delta.entries) has_a |= e.object_id == 1 && !e.created;
+  EXPECT_TRUE(has_a);
+}
+
+TEST(Matching, SmallAndDepthlessDetectionsAreDiscarded) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  const auto r = render(scene.shapes, scene.pose(0));
+  Detection tiny{"chair", 0.8f, Image<uint8_t>(320, 240, 0)};
+  for (int y = 100; y < 105; ++y)
+    for (int x = 100; x < 105; ++x) tiny.mask.at(x, y) = 1;
+  Detection sky{"chair", 0.8f, Image<uint8_t>(320, 240, 0)};
+  DepthFrame frame = r.frame;
+  for (int y = 0; y < 60; ++y)
+    for (int x = 0; x < 100; ++x) {
+      sky.mask.at(x, y) = 1;
+      frame.depth.at(x, y) = 0.0f;  // no valid depth there
+    }
+  auto up = maps.integrate(frame, {tiny, sky, detection_of(r, 1, "chair")}, {});
+  ASSERT_TRUE(up.is_ok()) << up.status().message();
+  EXPECT_EQ(up->decisions[0].outcome, MatchOutcome::kDiscardedSmall);
+  EXPECT_EQ(up->decisions[1].outcome, MatchOutcome::kDiscardedDepth);
+  EXPECT_EQ(up->decisions[2].outcome, MatchOutcome::kCreated);
+  EXPECT_EQ(up->discarded_small, 1u);
+  EXPECT_EQ(up->discarded_depth, 1u);
+  EXPECT_EQ(up->created, 1u);
+  EXPECT_EQ(maps.objects().size(), 1u);
+}
+
+TEST(Matching, BadInputsGiveClearErrors) {
+  TwoChairs scene;
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  const auto r = render(scene.shapes, scene.pose(0));
+  const Detection good = detection_of(r, 1, "chair");
+  {
+    Detection d = good;
+    d.mask = Image<uint8_t>(160, 120, 1);
+    auto up = maps.integrate(r.frame, {good, d}, {});
+    ASSERT_FALSE(up.is_ok());
+    EXPECT_NE(up.status().message().find("detection 1"), std::string::npos);
+    EXPECT_NE(up.status().message().find("160x120"), std::string::npos);
+  }
+  {
+    Detection d = good;
+    d.class_name.clear();
+    auto up = maps.integrate(r.frame, {d}, {});
+    ASSERT_FALSE(up.is_ok());
+    EXPECT_NE(up.status().message().find("empty class"), std::string::npos);
+  }
+  {
+    DepthFrame f = r.frame;
+    f.depth.at(17, 23) = std::numeric_limits<float>::quiet_NaN();
+    auto up = maps.integrate(f, {good}, {});
+    ASSERT_FALSE(up.is_ok());
+    EXPECT_EQ(up.status().code(), ErrorCode::kBadInput);
+    EXPECT_NE(up.status().message().find("(17, 23)"), std::string::npos) << up.status().message();
+  }
+  {
+    DepthFrame f = r.frame;
+    f.depth.at(3, 4) = -1.0f;
+    EXPECT_FALSE(maps.integrate(f, {good}, {}).is_ok());
+    f = r.frame;
+    f.depth.at(3, 4) = std::numeric_limits<float>::infinity();
+    EXPECT_FALSE(maps.integrate(f, {good}, {}).is_ok());
+  }
+  {
+    DepthFrame f = r.frame;
+    f.T_WC.linear() *= 1.1f;
+    auto up = maps.integrate(f, {good}, {});
+    ASSERT_FALSE(up.is_ok());
+    EXPECT_NE(up.status().message().find("orthonormal"), std::string::npos);
+  }
+  {
+    DepthFrame f = r.frame;
+    f.rgb = Image<Rgb8>(10, 10);
+    EXPECT_NE(maps.integrate(f, {good}, {}).status().message().find("colour"), std::string::npos);
+    EXPECT_NE(maps.integrate(r.frame, {good}, Image<float>(10, 10, 1.0f))
+                  .status()
+                  .message()
+                  .find("background"),
+              std::string::npos);
+  }
+  {
+    Detection d = good;
+    d.confidence = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_FALSE(maps.integrate(r.frame, {d}, {}).is_ok());
+  }
+  // Nothing was changed by the bad calls.
+  EXPECT_TRUE(maps.objects().empty());
+  EXPECT_EQ(maps.version(), 0u);
+}
+
+}  // namespace
+}  // namespace semexp::pipeline
