@@ -10,8 +10,8 @@ namespace semexp::pipeline {
 namespace {
 
 constexpr uint64_t kSamplingStream = 1;
-// Object viewpoints look roughly level: pitch of the direction from the centroid within this.
-constexpr double kMaxViewpointPitch = 0.35;
+// Object viewpoints are up to this much (m) higher than the object's centroid.
+constexpr float kViewpointRise = 0.5f;
 
 Eigen::Vector3f clamp_to(const Eigen::AlignedBox3f& box, const Eigen::Vector3f& p) {
   return p.cwiseMax(box.min()).cwiseMin(box.max());
@@ -94,15 +94,18 @@ Result<std::vector<CandidateSample>> sample_candidates(const PlanningMap& map,
       Eigen::Vector3f first = Eigen::Vector3f::Zero();
       bool found = false;
       for (int attempt = 0; attempt < config.object_viewpoint_attempts; ++attempt) {
+        // A horizontal direction from the centroid, and a height from the centroid's up to
+        // kViewpointRise above it (the MAV looks level or slightly down at the object).
         const double yaw = rng.uniform01() * 2.0 * 3.14159265358979323846;
-        const double pitch = (2.0 * rng.uniform01() - 1.0) * kMaxViewpointPitch;
-        const Eigen::Vector3f dir(float(std::cos(pitch) * std::cos(yaw)),
-                                  float(std::cos(pitch) * std::sin(yaw)), float(std::sin(pitch)));
+        const float rise = float(rng.uniform01()) * kViewpointRise;
+        const Eigen::Vector3f dir(float(std::cos(yaw)), float(std::sin(yaw)), 0.0f);
         const Eigen::Vector3f centre =
             obj.bounds.isEmpty() ? obj.centroid : clamp_to(obj.bounds, obj.centroid);
         const float out_of_box =
             obj.bounds.isEmpty() ? 0.0f : exit_distance(obj.bounds, centre, dir);
-        const Eigen::Vector3f p = clamp_to(inner, centre + dir * (out_of_box + config.d_obj));
+        Eigen::Vector3f p = centre + dir * (out_of_box + config.d_obj);
+        p.z() += rise;
+        p = clamp_to(inner, p);
         if (attempt == 0) first = p;
         if (map.is_sphere_free(p, config.robot_radius)) {
           c.position_W = p;

@@ -32,9 +32,9 @@ struct SamplingStats {
 // samples drawn without replacement: at a frontier with probability p_frontier, else at an
 // unfinished object (max_min_observed_distance > d_obj); when one pool is empty the other is
 // used, until n are found or both are empty. A frontier candidate is the frontier centre; an
-// object candidate is a viewpoint about d_obj outside the object's bounding box along a
-// random horizontal-ish direction from its centroid, the first of
-// config.object_viewpoint_attempts directions whose sphere of radius R is free (else the first).
+// object candidate is a viewpoint d_obj outside the object's bounding box along a random
+// horizontal direction from its centroid, 0 to 0.5 m above the centroid, the first of
+// config.object_viewpoint_attempts tries whose sphere of radius R is free (else the first).
 // Positions are clamped to the sampling bounds (the map's, intersected with the config's); a
 // sample whose history image has an invalid share above history_max_invalid_share is rejected
 // (and its frontier or object consumed). The generator is seeded from (seed, iteration).

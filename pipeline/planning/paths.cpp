@@ -51,6 +51,9 @@ class OmplSession {
   explicit OmplSession(uint32_t seed) {
     ompl::msg::useOutputHandler(&handler_);
     ompl::RNG::setSeed(seed == 0 ? 1u : seed);
+    // OMPL complains on every re-seed but the first in the process; not counting that keeps
+    // the statistics independent of the process's history.
+    handler_.count = 0;
   }
   ~OmplSession() { ompl::msg::restorePreviousOutputHandler(); }
   OmplSession(const OmplSession&) = delete;

@@ -31,7 +31,7 @@ struct PlannerConfig {
   // IV-D1: candidate sampling.
   int num_candidates = 20;  // n: sampled candidates (the current position comes on top)
   float p_frontier = 0.5f;  // P_fr: probability to sample at a frontier rather than an object
-  int object_viewpoint_attempts = 8;  // directions tried for a free viewpoint near an object
+  int object_viewpoint_attempts = 16;  // directions tried for a free viewpoint near an object
   // Candidates whose history image has a larger share of invalid pixels are rejected.
   float history_max_invalid_share = 0.5f;
   // Optional bounds (p_W) intersected with the map's sampling bounds; empty = the map's.

@@ -1,0 +1,154 @@
+#include "pipeline/planning/paths.hpp"
+
+#include <gtest/gtest.h>
+
+#include "tests/pipeline/planning/test_scenes.hpp"
+
+namespace semexp::pipeline {
+namespace {
+
+using testing::AnalyticMap;
+using testing::box;
+using testing::box_distance;
+using testing::make_room;
+
+// The room split by a wall at x = 3 with a door (y in [1.5, 2.5], z < 2.2), a pillar, and a
+// sealed closet in the corner (free inside, unreachable).
+std::unique_ptr<AnalyticMap> walled_room() {
+  auto map = make_room(2.0f);
+  map->set_occupied(box(2.9f, 0.2f, 0.2f, 3.1f, 1.5f, 2.8f), 2.0f);
+  map->set_occupied(box(2.9f, 2.5f, 0.2f, 3.1f, 3.8f, 2.8f), 2.0f);
+  map->set_occupied(box(2.9f, 1.5f, 2.2f, 3.1f, 2.5f, 2.8f), 2.0f);
+  map->set_occupied(box(1.4f, 1.0f, 0.2f, 1.8f, 3.0f, 2.8f), 2.0f);  // pillar
+  map->set_occupied(box(4.4f, 2.4f, 0.2f, 4.6f, 3.8f, 2.8f), 2.0f);  // closet walls
+  map->set_occupied(box(4.4f, 2.4f, 0.2f, 5.8f, 2.6f, 2.8f), 2.0f);
+  map->finalize();
+  return map;
+}
+
+// Every point of the path, every 5 mm, keeps R from every obstacle box and lies in free space.
+void expect_clear(const AnalyticMap& map, const std::vector<Eigen::Vector3f>& path, float R) {
+  ASSERT_FALSE(path.empty());
+  for (size_t i = 0; i + 1 < path.size() || i == 0; ++i) {
+    const Eigen::Vector3f a = path[i], b = path.size() > 1 ? path[i + 1] : path[i];
+    const int steps = std::max(1, int(std::ceil((b - a).norm() / 0.005f)));
+    for (int k = 0; k <= steps; ++k) {
+      const Eigen::Vector3f p = a + (float(k) / float(steps)) * (b - a);
+      for (const auto& o : map.obstacle_boxes()) ASSERT_GE(box_distance(o, p), R) << p.transpose();
+      ASSERT_EQ(map.cell(p), AnalyticMap::Cell::kFree) << p.transpose();
+    }
+    if (path.size() == 1) break;
+  }
+}
+
+TEST(Paths, KeepRadiusClearOfObstacles) {
+  auto map = walled_room();
+  PlannerConfig c;
+  const Eigen::Vector3f start(0.8f, 2.0f, 1.2f);
+  const std::vector<Eigen::Vector3f> goals = {
+      {4.5f, 1.0f, 1.0f}, {5.2f, 1.2f, 2.0f}, {2.3f, 3.3f, 0.8f}, {2.2f, 0.6f, 1.5f}, start,
+      {3.8f, 3.3f, 1.2f}};
+  for (PathMode mode : {PathMode::kSharedTree, PathMode::kPerCandidate}) {
+    c.path_mode = mode;
+    PathStats st;
+    auto paths = plan_paths(*map, start, goals, c, 17, &st);
+    ASSERT_TRUE(paths.is_ok()) << paths.status().message();
+    ASSERT_EQ(paths->size(), goals.size());
+    EXPECT_TRUE(st.start_free);
+    EXPECT_GT(st.ompl_iterations, 0u);
+    EXPECT_EQ(st.recheck_failed, 0u);
+    for (size_t i = 0; i < goals.size(); ++i) {
+      const auto& p = (*paths)[i];
+      ASSERT_TRUE(p.found) << i;
+      EXPECT_TRUE(p.exact) << "mode " << int(mode) << " goal " << i;
+      EXPECT_EQ(p.vertices.front(), start);
+      EXPECT_LE((p.vertices.back() - goals[i]).norm(), c.goal_threshold + 1e-6f);
+      expect_clear(*map, p.vertices, c.robot_radius);
+      float len = 0;
+      for (size_t k = 1; k < p.vertices.size(); ++k)
+        len += (p.vertices[k] - p.vertices[k - 1]).norm();
+      EXPECT_NEAR(len, p.length, 1e-4);
+      EXPECT_GE(p.length + 1e-4f, (goals[i] - start).norm());
+    }
+    // Through the door: the goal behind the wall needs a detour of the wall.
+    EXPECT_GT((*paths)[0].length, (goals[0] - start).norm() + 0.05f);
+  }
+}
+
+TEST(Paths, ApproximateTowardsUnreachableCandidates) {
+  auto map = walled_room();
+  PlannerConfig c;
+  const Eigen::Vector3f start(0.8f, 2.0f, 1.2f);
+  // Inside the sealed closet (free, unreachable) and inside the pillar (not free).
+  const std::vector<Eigen::Vector3f> goals = {{5.2f, 3.2f, 1.2f}, {1.6f, 2.0f, 1.2f}};
+  for (PathMode mode : {PathMode::kSharedTree, PathMode::kPerCandidate}) {
+    c.path_mode = mode;
+    PathStats st;
+    auto paths = plan_paths(*map, start, goals, c, 3, &st);
+    ASSERT_TRUE(paths.is_ok());
+    const auto& closet = (*paths)[0];
+    ASSERT_TRUE(closet.found);
+    EXPECT_FALSE(closet.exact);
+    expect_clear(*map, closet.vertices, c.robot_radius);
+    // It gets close: outside the closet, near its walls.
+    EXPECT_LT((closet.vertices.back() - goals[0]).norm(), (start - goals[0]).norm() - 2.0f);
+    // The pillar goal is shifted to free space next to it and reached.
+    const auto& pillar = (*paths)[1];
+    ASSERT_TRUE(pillar.found);
+    EXPECT_TRUE(map->is_sphere_free(pillar.goal_W, c.robot_radius));
+    EXPECT_LT((pillar.goal_W - goals[1]).norm(), c.max_goal_shift + 1e-5f);
+    EXPECT_TRUE(pillar.exact) << int(mode);
+    expect_clear(*map, pillar.vertices, c.robot_radius);
+    EXPECT_GE(st.goals_shifted, 1u);
+  }
+}
+
+TEST(Paths, SameSeedSamePathsEvenAfterOtherOmplUse) {
+  auto map = walled_room();
+  PlannerConfig c;
+  const Eigen::Vector3f start(0.8f, 2.0f, 1.2f);
+  const std::vector<Eigen::Vector3f> goals = {{4.5f, 1.0f, 1.0f}, {2.3f, 3.3f, 0.8f}};
+  auto flat = [&](uint32_t seed) {
+    std::vector<float> out;
+    const auto paths = plan_paths(*map, start, goals, c, seed);
+    for (const auto& p : *paths)
+      for (const auto& v : p.vertices) out.insert(out.end(), {v.x(), v.y(), v.z()});
+    return out;
+  };
+  const auto a = flat(5);
+  const auto other = flat(6);
+  const auto b = flat(5);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, other);
+}
+
+TEST(Paths, StartNotFreeGivesNoPaths) {
+  auto map = walled_room();
+  PlannerConfig c;
+  const Eigen::Vector3f start(1.6f, 2.0f, 1.2f);  // inside the pillar
+  const std::vector<Eigen::Vector3f> goals = {{4.5f, 1.0f, 1.0f}, start};
+  PathStats st;
+  auto paths = plan_paths(*map, start, goals, c, 1, &st);
+  ASSERT_TRUE(paths.is_ok());
+  EXPECT_FALSE(st.start_free);
+  EXPECT_FALSE((*paths)[0].found);
+  EXPECT_TRUE((*paths)[1].found);  // staying put
+}
+
+TEST(Paths, ShiftToFreeAndPathIsFree) {
+  auto map = walled_room();
+  const float R = 0.125f;
+  const Eigen::Vector3f inside(1.6f, 2.0f, 1.2f);
+  auto q = shift_to_free(*map, inside, {0.8f, 2.0f, 1.2f}, R, 1.0f);
+  ASSERT_TRUE(q.has_value());
+  EXPECT_TRUE(map->is_sphere_free(*q, R));
+  EXPECT_LE((*q - inside).norm(), 0.6f);  // about the pillar's half width plus the clearance
+  EXPECT_FALSE(shift_to_free(*map, inside, inside, R, 0.05f).has_value());
+  const std::vector<Eigen::Vector3f> through = {{0.8f, 2.0f, 1.2f}, {2.3f, 2.0f, 1.2f}};
+  EXPECT_FALSE(path_is_free(*map, through, R));
+  const std::vector<Eigen::Vector3f> around = {{0.8f, 2.0f, 1.2f}, {0.8f, 0.6f, 1.2f}};
+  EXPECT_TRUE(path_is_free(*map, around, R));
+}
+
+}  // namespace
+}  // namespace semexp::pipeline

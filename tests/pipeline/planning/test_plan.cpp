@@ -1,0 +1,239 @@
+#include "pipeline/planning/plan.hpp"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "tests/pipeline/planning/test_scenes.hpp"
+
+namespace semexp::pipeline {
+namespace {
+
+using testing::AnalyticMap;
+using testing::box;
+using testing::make_room;
+
+// Half explored: the +X half unknown, one unfinished and one finished object, walls seen from
+// 4 m (farther than d_bg).
+std::unique_ptr<AnalyticMap> half_explored() {
+  auto map = make_room(4.0f);
+  map->set_unknown(box(3.4f, 0.2f, 0.2f, 5.8f, 3.8f, 2.8f));
+  map->add_object(1, box(1.0f, 0.8f, 0.2f, 1.5f, 1.3f, 1.0f), 2.5f);
+  map->add_object(2, box(2.0f, 2.8f, 0.2f, 2.5f, 3.3f, 1.0f), 0.5f);
+  map->set_version(77);
+  map->finalize();
+  return map;
+}
+
+PlannerState start_state() {
+  PlannerState s;
+  s.position_W = {0.9f, 2.5f, 1.3f};
+  s.yaw = 1.0f;
+  s.iteration = 3;
+  return s;
+}
+
+TEST(Plan, ChoosesTheBestUtilityAndFillsEveryCandidate) {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.num_candidates = 8;
+  auto p = plan(*map, start_state(), c, 1234);
+  ASSERT_TRUE(p.is_ok()) << p.status().message();
+  EXPECT_EQ(p->map_version, 77u);
+  EXPECT_EQ(p->iteration, 3u);
+  ASSERT_EQ(p->candidates.size(), 9u);
+  EXPECT_EQ(p->candidates[0].source, CandidateSource::kCurrent);
+  ASSERT_GE(p->chosen, 0);
+  for (const auto& cand : p->candidates) {
+    ASSERT_TRUE(cand.reachable);
+    EXPECT_GE(cand.gain, 0.0f);
+    EXPECT_LE(cand.gain, 1.0f);
+    EXPECT_GE(cand.time, c.min_travel_time);
+    EXPECT_NEAR(cand.utility, cand.gain / cand.time, 1e-6);
+    EXPECT_NEAR(cand.gain,
+                c.alpha_ent * cand.gain_entropy + c.alpha_bg * cand.gain_background +
+                    c.alpha_obj * cand.gain_object,
+                1e-5);
+    EXPECT_LE(cand.utility, p->candidates[size_t(p->chosen)].utility);
+    EXPECT_EQ(cand.path.back(), cand.position_W);
+    EXPECT_EQ(cand.images.combined.width, 36);
+  }
+  // The plan's path: the chosen candidate's, current yaw first, its yaw last.
+  const Candidate& best = p->candidates[size_t(p->chosen)];
+  ASSERT_GE(p->path.positions_W.size(), 2u);
+  EXPECT_EQ(p->path.positions_W.size(), p->path.yaws.size());
+  EXPECT_EQ(p->path.positions_W.front(), start_state().position_W);
+  EXPECT_EQ(p->path.positions_W.back(), best.position_W);
+  EXPECT_EQ(p->path.yaws.front(), 1.0f);
+  EXPECT_EQ(p->path.yaws.back(), best.yaw);
+  EXPECT_FALSE(p->termination.terminate);
+  EXPECT_GT(p->termination.frontiers, 0u);
+  EXPECT_EQ(p->termination.unfinished_objects, 1u);
+  EXPECT_GT(p->stats.rays_cast, 0u);
+  EXPECT_GE(p->stats.gain_evaluations, 9u);
+  // There is unknown space and far-observed surface: a positive gain.
+  EXPECT_GT(best.gain, 0.01f);
+}
+
+TEST(Plan, SameMapAndSeedSameBytes) {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.num_candidates = 6;
+  const auto a = serialize(*plan(*map, start_state(), c, 99));
+  // Other OMPL use in between must not matter.
+  PlannerState other = start_state();
+  other.iteration = 4;
+  const auto o = serialize(*plan(*map, other, c, 99));
+  const auto b = serialize(*plan(*map, start_state(), c, 99));
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, o);
+  const auto d = serialize(*plan(*map, start_state(), c, 100));
+  EXPECT_NE(a, d);
+  // The wall-clock fields are not part of the bytes.
+  Plan p = *plan(*map, start_state(), c, 99);
+  p.stats.wall_paths_ms = 12.5;
+  EXPECT_EQ(serialize(p), a);
+  EXPECT_EQ(digest(p), digest(*plan(*map, start_state(), c, 99)));
+}
+
+uint64_t reference_digest() {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.num_candidates = 6;
+  return digest(*plan(*map, start_state(), c, 99));
+}
+
+// Run by the test below in a child process: prints the digest.
+TEST(Plan, PrintDigestForChildProcess) {
+  if (std::getenv("SEMEXP_PLAN_DIGEST_CHILD") == nullptr) GTEST_SKIP() << "child only";
+  std::printf("DIGEST %016llx\n", (unsigned long long)reference_digest());
+}
+
+TEST(Plan, SameBytesAcrossProcesses) {
+  const std::string cmd =
+      "SEMEXP_PLAN_DIGEST_CHILD=1 /proc/self/exe "
+      "--gtest_filter=Plan.PrintDigestForChildProcess 2>&1";
+  // /proc/self/exe in the shell is the shell itself: pass our own path instead.
+  char self[4096] = {};
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
+  ASSERT_GT(n, 0);
+  const std::string run = "SEMEXP_PLAN_DIGEST_CHILD=1 '" + std::string(self) +
+                          "' --gtest_filter=Plan.PrintDigestForChildProcess 2>&1";
+  (void)cmd;
+  FILE* f = popen(run.c_str(), "r");
+  ASSERT_NE(f, nullptr);
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof(buf), f)) out += buf;
+  ASSERT_EQ(pclose(f), 0) << out;
+  const auto pos = out.find("DIGEST ");
+  ASSERT_NE(pos, std::string::npos) << out;
+  char expected[32];
+  std::snprintf(expected, sizeof(expected), "%016llx", (unsigned long long)reference_digest());
+  EXPECT_EQ(out.substr(pos + 7, 16), std::string(expected));
+}
+
+TEST(Plan, TerminatesOnAFullyObservedMap) {
+  auto map = make_room(2.0f);
+  map->add_object(1, box(1.0f, 0.8f, 0.2f, 1.5f, 1.3f, 1.0f), 0.6f);
+  map->finalize();
+  auto p = plan(*map, start_state(), PlannerConfig{}, 1);
+  ASSERT_TRUE(p.is_ok());
+  EXPECT_TRUE(p->termination.terminate);
+  EXPECT_EQ(p->termination.reason, TerminationReason::kComplete);
+  EXPECT_EQ(p->termination.frontiers, 0u);
+  EXPECT_EQ(p->termination.background_pending, 0u);
+  EXPECT_TRUE(p->candidates.empty());
+}
+
+TEST(Plan, TerminatesAtMaxTime) {
+  auto map = half_explored();
+  PlannerConfig c;
+  PlannerState s = start_state();
+  s.elapsed_time = c.max_run_time;
+  auto p = plan(*map, s, c, 1);
+  ASSERT_TRUE(p.is_ok());
+  EXPECT_TRUE(p->termination.terminate);
+  EXPECT_EQ(p->termination.reason, TerminationReason::kMaxTime);
+}
+
+TEST(Plan, SurfacesNoPoseCanImproveEndTheRunAfterTheStall) {
+  // Everything reachable is observed from close enough, but a sealed closet's inner walls are
+  // pending (seen from 5 m): no candidate can see them, so gains stay zero.
+  auto map = make_room(2.0f);
+  map->set_occupied(box(4.4f, 2.4f, 0.2f, 4.6f, 3.8f, 2.8f), 2.0f);
+  map->set_occupied(box(4.4f, 2.4f, 0.2f, 5.8f, 2.6f, 2.8f), 2.0f);
+  map->set_min_observed(box(4.6f, 2.6f, 0.2f, 5.8f, 3.8f, 2.8f), 5.0f);
+  map->finalize();
+  PlannerConfig c;
+  Planner planner(c, 7);
+  for (int i = 0; i < c.stall_iterations; ++i) {
+    auto p = planner.next(*map, start_state().position_W, 0.0f, float(i));
+    ASSERT_TRUE(p.is_ok());
+    EXPECT_GT(p->termination.background_pending, 0u);
+    EXPECT_EQ(p->termination.low_gain_streak, i + 1);
+    EXPECT_EQ(p->termination.terminate, i + 1 == c.stall_iterations) << i;
+    if (p->termination.terminate) {
+      EXPECT_EQ(p->termination.reason, TerminationReason::kNoGain);
+    }
+    // Staying put: a two-vertex path.
+    EXPECT_EQ(p->path.positions_W.size(), 2u);
+  }
+  EXPECT_EQ(planner.iteration(), uint64_t(c.stall_iterations));
+}
+
+TEST(Plan, PlannerReplaysTheSameSequence) {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.num_candidates = 4;
+  auto run = [&] {
+    Planner planner(c, 5);
+    std::vector<uint64_t> digests;
+    Eigen::Vector3f pos = start_state().position_W;
+    float yaw = 0.0f;
+    for (int i = 0; i < 3; ++i) {
+      auto p = planner.next(*map, pos, yaw, float(i) * 10.0f);
+      EXPECT_TRUE(p.is_ok());
+      digests.push_back(digest(*p));
+      pos = p->path.positions_W.back();
+      yaw = p->path.yaws.back();
+    }
+    return digests;
+  };
+  const auto a = run(), b = run();
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a[0], a[1]);
+}
+
+TEST(Plan, RejectsBadInput) {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.alpha_ent = 0.9f;
+  auto p = plan(*map, start_state(), c, 1);
+  ASSERT_FALSE(p.is_ok());
+  EXPECT_NE(p.status().message().find("alpha"), std::string::npos);
+  PlannerState s = start_state();
+  s.position_W.x() = std::nanf("");
+  auto q = plan(*map, s, PlannerConfig{}, 1);
+  ASSERT_FALSE(q.is_ok());
+  EXPECT_NE(q.status().message().find("PlannerState"), std::string::npos);
+}
+
+TEST(Plan, ClassicIgnoresObjects) {
+  auto map = half_explored();
+  PlannerConfig c = classic_planner_config();
+  c.num_candidates = 6;
+  auto p = plan(*map, start_state(), c, 3);
+  ASSERT_TRUE(p.is_ok());
+  for (const auto& cand : p->candidates) {
+    EXPECT_NE(cand.source, CandidateSource::kObject);
+    EXPECT_EQ(cand.gain_object, 0.0f);
+    EXPECT_NEAR(cand.gain, cand.gain_entropy, 1e-6);
+  }
+}
+
+}  // namespace
+}  // namespace semexp::pipeline
