@@ -17,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 namespace semexp::pipeline {
@@ -364,6 +365,11 @@ std::vector<Eigen::Vector3f> simplify(const OmplProblem& prob,
   return out;
 }
 
+void plan_with_ompl(const PlanningMap& map, const Eigen::Vector3f& start_W,
+                    const std::vector<size_t>& to_plan, const std::vector<bool>& goal_free,
+                    const PlannerConfig& config, const Eigen::AlignedBox3f& box,
+                    std::vector<CandidatePath>& out, PathStats& stats);
+
 }  // namespace
 
 std::optional<Eigen::Vector3f> shift_to_free(const PlanningMap& map, const Eigen::Vector3f& p_W,
@@ -460,12 +466,29 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
   if (to_plan.empty()) return out;
 
   OmplSession session(ompl_seed);
+  try {
+    plan_with_ompl(map, start_W, to_plan, goal_free, config, box, out, stats);
+  } catch (const std::exception& e) {
+    return error(ErrorCode::kInternal, std::string("plan_paths: OMPL failed: ") + e.what());
+  }
+  stats.ompl_messages = session.messages();
+  return out;
+}
+
+namespace {
+
+void plan_with_ompl(const PlanningMap& map, const Eigen::Vector3f& start_W,
+                    const std::vector<size_t>& to_plan, const std::vector<bool>& goal_free,
+                    const PlannerConfig& config, const Eigen::AlignedBox3f& box,
+                    std::vector<CandidatePath>& out, PathStats& stats) {
+  const float R = config.robot_radius;
   const OmplProblem prob = make_problem(map, box, R);
-  std::vector<std::vector<Eigen::Vector3f>> raw(goals_W.size());
+  std::vector<std::vector<Eigen::Vector3f>> raw(out.size());
   if (config.path_mode == PathMode::kSharedTree) {
+    // Goals that could not be shifted to free space stay in the goal set: they cannot be
+    // reached, but goal-biased samples still grow the tree towards them.
     std::vector<Eigen::Vector3f> goals;
-    for (size_t i : to_plan)
-      if (goal_free[i]) goals.push_back(out[i].goal_W);
+    for (size_t i : to_plan) goals.push_back(out[i].goal_W);
     auto planner = run_planner(prob, start_W, goals, /*report_success=*/false, config,
                                config.ompl_iterations, nullptr, stats);
     const Tree tree = read_tree(*planner, prob.si, start_W);
@@ -516,8 +539,8 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
     c.exact = (c.vertices.back() - c.goal_W).norm() <= config.goal_threshold;
     c.exact ? ++stats.exact : ++stats.approximate;
   }
-  stats.ompl_messages = session.messages();
-  return out;
 }
+
+}  // namespace
 
 }  // namespace semexp::pipeline

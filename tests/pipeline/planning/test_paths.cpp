@@ -103,6 +103,27 @@ TEST(Paths, ApproximateTowardsUnreachableCandidates) {
   }
 }
 
+TEST(Paths, GoalDeepInsideAnObstacleGetsTheClosestFreeEnd) {
+  auto map = walled_room();
+  PlannerConfig c;
+  c.max_goal_shift = 0.05f;  // no shift possible
+  const Eigen::Vector3f start(0.8f, 2.0f, 1.2f);
+  const std::vector<Eigen::Vector3f> goals = {{1.6f, 2.0f, 1.2f}};  // inside the pillar
+  for (PathMode mode : {PathMode::kSharedTree, PathMode::kPerCandidate}) {
+    c.path_mode = mode;
+    PathStats st;
+    auto paths = plan_paths(*map, start, goals, c, 8, &st);
+    ASSERT_TRUE(paths.is_ok()) << paths.status().message();
+    const auto& p = (*paths)[0];
+    ASSERT_TRUE(p.found);
+    EXPECT_FALSE(p.exact);
+    EXPECT_EQ(st.goals_shifted, 0u);
+    expect_clear(*map, p.vertices, c.robot_radius);
+    // The free side of the pillar is at x <= 1.4 - R: the end is at most a few voxels short.
+    EXPECT_GT(p.vertices.back().x(), 1.0f) << int(mode);
+  }
+}
+
 TEST(Paths, SameSeedSamePathsEvenAfterOtherOmplUse) {
   auto map = walled_room();
   PlannerConfig c;

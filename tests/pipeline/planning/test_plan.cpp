@@ -113,16 +113,19 @@ TEST(Plan, PrintDigestForChildProcess) {
 }
 
 TEST(Plan, SameBytesAcrossProcesses) {
-  const std::string cmd =
-      "SEMEXP_PLAN_DIGEST_CHILD=1 /proc/self/exe "
-      "--gtest_filter=Plan.PrintDigestForChildProcess 2>&1";
-  // /proc/self/exe in the shell is the shell itself: pass our own path instead.
+  // The child plans first thing in its process; here OMPL has been used before (the first
+  // planning call in a process must not differ from later ones).
+  {
+    auto map = half_explored();
+    PlannerConfig c;
+    c.num_candidates = 3;
+    ASSERT_TRUE(plan(*map, start_state(), c, 5).is_ok());
+  }
   char self[4096] = {};
   const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
   ASSERT_GT(n, 0);
   const std::string run = "SEMEXP_PLAN_DIGEST_CHILD=1 '" + std::string(self) +
                           "' --gtest_filter=Plan.PrintDigestForChildProcess 2>&1";
-  (void)cmd;
   FILE* f = popen(run.c_str(), "r");
   ASSERT_NE(f, nullptr);
   std::string out;
