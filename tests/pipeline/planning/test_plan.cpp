@@ -211,6 +211,34 @@ TEST(Plan, PlannerReplaysTheSameSequence) {
   EXPECT_NE(a[0], a[1]);
 }
 
+TEST(Plan, IntermediateYawsComeFromTheirOwnRaycasts) {
+  // Unknown space only behind a wall with a door: the path must bend through the door.
+  auto map = make_room(2.0f);
+  map->set_occupied(box(2.9f, 0.2f, 0.2f, 3.1f, 1.5f, 2.8f), 2.0f);
+  map->set_occupied(box(2.9f, 2.5f, 0.2f, 3.1f, 3.8f, 2.8f), 2.0f);
+  map->set_occupied(box(2.9f, 1.5f, 2.2f, 3.1f, 2.5f, 2.8f), 2.0f);
+  map->set_unknown(box(4.0f, 0.2f, 0.2f, 5.8f, 3.8f, 2.8f));
+  map->finalize();
+  PlannerConfig c = classic_planner_config();
+  c.num_candidates = 6;
+  PlannerState s;
+  s.position_W = {1.0f, 3.3f, 1.2f};
+  s.yaw = -2.0f;
+  auto p = plan(*map, s, c, 21);
+  ASSERT_TRUE(p.is_ok()) << p.status().message();
+  const auto& path = p->path;
+  ASSERT_GE(path.positions_W.size(), 3u);
+  EXPECT_EQ(path.yaws.front(), -2.0f);
+  EXPECT_EQ(path.yaws.back(), p->candidates[size_t(p->chosen)].yaw);
+  for (size_t k = 1; k + 1 < path.positions_W.size(); ++k) {
+    auto g = compute_gain_images(*map, path.positions_W[k], c);
+    ASSERT_TRUE(g.is_ok());
+    EXPECT_EQ(path.yaws[k], select_yaw(g->combined, c.horizontal_fov).yaw) << k;
+  }
+  // The chosen candidate is beyond the wall.
+  EXPECT_GT(path.positions_W.back().x(), 3.1f);
+}
+
 TEST(Plan, RejectsBadInput) {
   auto map = half_explored();
   PlannerConfig c;
