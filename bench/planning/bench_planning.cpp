@@ -7,6 +7,7 @@
 // Usage: bench_planning [repetitions (default 5)]
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -86,7 +87,7 @@ std::unique_ptr<AnalyticMap> make_house() {
 }
 
 struct Timing {
-  double sampling = 0, paths = 0, raycasts = 0, total = 0;
+  double sampling = 0, paths = 0, raycasts = 0, total = 0, total_wall = 0;
   uint64_t iterations = 0, vertices = 0;
   uint32_t exact = 0, approximate = 0, candidates = 0;
 };
@@ -124,8 +125,11 @@ Timing run_once(const AnalyticMap& map, const PlannerConfig& config, uint64_t it
   t.candidates = uint32_t(goals.size());
 
   t0 = CpuClock::now();
+  const auto w0 = std::chrono::steady_clock::now();
   auto plan_result = plan(map, state, config, seed);
   t.total = ms_since(t0);
+  t.total_wall =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
   if (!plan_result)
     std::fprintf(stderr, "plan failed: %s\n", plan_result.status().message().c_str());
   return t;
@@ -137,7 +141,7 @@ double median(std::vector<double> v) {
 }
 
 Timing median_of(const AnalyticMap& map, const PlannerConfig& config, int reps) {
-  std::vector<double> s, p, r, tot;
+  std::vector<double> s, p, r, tot, wall;
   Timing last;
   for (int i = 0; i < reps; ++i) {
     last = run_once(map, config, uint64_t(i));
@@ -145,19 +149,22 @@ Timing median_of(const AnalyticMap& map, const PlannerConfig& config, int reps) 
     p.push_back(last.paths);
     r.push_back(last.raycasts);
     tot.push_back(last.total);
+    wall.push_back(last.total_wall);
   }
   last.sampling = median(s);
   last.paths = median(p);
   last.raycasts = median(r);
   last.total = median(tot);
+  last.total_wall = median(wall);
   return last;
 }
 
 void print(const char* name, const Timing& t) {
   std::printf(
-      "%-26s sampling %7.2f ms  paths %8.2f ms  raycasts %7.2f ms  | plan() %8.2f ms  "
+      "%-26s sampling %6.2f ms  paths %7.2f ms  raycasts %6.2f ms  | plan() %7.2f ms "
+      "(wall %7.2f ms) "
       "(%u candidates, %llu RRT* iterations, %llu tree vertices, %u exact, %u approximate)\n",
-      name, t.sampling, t.paths, t.raycasts, t.total, t.candidates,
+      name, t.sampling, t.paths, t.raycasts, t.total, t.total_wall, t.candidates,
       (unsigned long long)t.iterations, (unsigned long long)t.vertices, t.exact, t.approximate);
 }
 

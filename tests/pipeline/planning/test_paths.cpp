@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "tests/pipeline/planning/test_scenes.hpp"
 
 namespace semexp::pipeline {
@@ -121,6 +123,43 @@ TEST(Paths, GoalDeepInsideAnObstacleGetsTheClosestFreeEnd) {
     expect_clear(*map, p.vertices, c.robot_radius);
     // The free side of the pillar is at x <= 1.4 - R: the end is at most a few voxels short.
     EXPECT_GT(p.vertices.back().x(), 1.0f) << int(mode);
+  }
+}
+
+TEST(Paths, RandomScenesKeepRadiusClear) {
+  // Seeded property test: random boxes in the room, random free start and goals (some not
+  // free), both modes; every path returned keeps R clear of the exact geometry.
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<float> ux(0.3f, 5.7f), uy(0.3f, 3.7f), uz(0.3f, 2.7f),
+      us(0.2f, 1.2f);
+  for (int scene = 0; scene < 6; ++scene) {
+    auto map = make_room(2.0f);
+    for (int k = 0; k < 6; ++k) {
+      const Eigen::Vector3f c(ux(rng), uy(rng), uz(rng));
+      const Eigen::Vector3f h(us(rng), us(rng), 2.0f * us(rng));
+      map->set_occupied(Eigen::AlignedBox3f(c - 0.5f * h, c + 0.5f * h), 2.0f);
+    }
+    map->finalize();
+    Eigen::Vector3f start;
+    do start = {ux(rng), uy(rng), uz(rng)};
+    while (!map->is_sphere_free(start, 0.125f));
+    std::vector<Eigen::Vector3f> goals;
+    for (int k = 0; k < 8; ++k) goals.push_back({ux(rng), uy(rng), uz(rng)});
+    for (PathMode mode : {PathMode::kSharedTree, PathMode::kPerCandidate}) {
+      PlannerConfig c;
+      c.path_mode = mode;
+      c.ompl_iterations = 1500;
+      c.ompl_iterations_per_candidate = 300;
+      PathStats st;
+      auto paths = plan_paths(*map, start, goals, c, uint32_t(scene + 1), &st);
+      ASSERT_TRUE(paths.is_ok()) << paths.status().message();
+      EXPECT_EQ(st.recheck_failed, 0u);
+      for (const auto& p : *paths) {
+        ASSERT_TRUE(p.found);
+        EXPECT_EQ(p.vertices.front(), start);
+        expect_clear(*map, p.vertices, c.robot_radius);
+      }
+    }
   }
 }
 
