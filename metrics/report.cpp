@@ -100,7 +100,7 @@ struct MethodData {
 std::string svg_plot(const Figure& fig, const std::vector<MethodData>& methods,
                      const std::map<std::string, std::map<std::string, Band>>& bands,
                      const std::vector<double>& axis) {
-  constexpr double W = 560, H = 320, L = 66, R = 14, T = 14, B = 46;
+  constexpr double W = 540, H = 320, L = 62, R = 12, T = 30, B = 42;
   const double pw = W - L - R, ph = H - T - B;
   const double t_max = axis.empty() ? 1.0 : std::max(axis.back(), 1e-9);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -190,26 +190,26 @@ std::string svg_plot(const Figure& fig, const std::vector<MethodData>& methods,
     s << "<text x=\"" << L + pw / 2 << "\" y=\"" << T + ph / 2
       << "\" text-anchor=\"middle\" class=\"nodata\">no data</text>\n";
   }
-  // Legend, top left inside the plot.
-  double ly = T + 16;
+  // Legend in the top margin, one entry after the other.
+  double lx = L;
   for (const auto& m : methods) {
-    s << "<rect x=\"" << L + 10 << "\" y=\"" << ly - 9 << "\" width=\"18\" height=\"10\" fill=\""
+    s << "<rect x=\"" << coord(lx) << "\" y=\"" << 8 << "\" width=\"18\" height=\"10\" fill=\""
       << m.color << "\" fill-opacity=\"0.18\" stroke=\"" << m.color << "\"/>"
-      << "<line x1=\"" << L + 10 << "\" x2=\"" << L + 28 << "\" y1=\"" << ly - 4 << "\" y2=\""
-      << ly - 4 << "\" stroke=\"" << m.color << "\" stroke-width=\"2\"/>"
-      << "<text x=\"" << L + 34 << "\" y=\"" << ly << "\" class=\"legend\">" << html_escape(m.name)
+      << "<line x1=\"" << coord(lx) << "\" x2=\"" << coord(lx + 18)
+      << "\" y1=\"13\" y2=\"13\" stroke=\"" << m.color << "\" stroke-width=\"2\"/>"
+      << "<text x=\"" << coord(lx + 24) << "\" y=\"17\" class=\"legend\">" << html_escape(m.name)
       << " (n=" << m.runs.size() << ")</text>\n";
-    ly += 16;
+    lx += 24 + 7.0 * double(m.name.size() + 6) + 14;
   }
   s << "</svg>\n";
   return s.str();
 }
 
 constexpr const char* kCss =
-    R"(body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:24px;color:#222;background:#fafafa}
+    R"(body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:16px;color:#222;background:#fafafa}
 h1{font-size:22px;margin:0 0 4px}h2{font-size:18px;margin:28px 0 8px;border-bottom:1px solid #ddd;padding-bottom:4px}
 h3{font-size:14px;margin:0 0 6px;font-weight:600}.sub{color:#666;font-size:13px}
-.grid{display:flex;flex-wrap:wrap;gap:16px}.fig{background:#fff;border:1px solid #ddd;padding:10px;border-radius:4px}
+.grid{display:flex;flex-wrap:wrap;gap:12px}.fig{background:#fff;border:1px solid #ddd;padding:8px;border-radius:4px}
 svg.plot{display:block;font-size:11px}svg .tick{fill:#555}svg .label{fill:#333;font-size:12px}svg .legend{fill:#222;font-size:12px}
 svg .nodata{fill:#999;font-size:16px}table{border-collapse:collapse;font-size:13px;background:#fff}
 th,td{border:1px solid #ddd;padding:4px 8px;text-align:right;vertical-align:top}th{background:#f0f0f0}
