@@ -54,6 +54,14 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   return dir;
 }
 
-inline std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+// Single-quoted for the shell (paths here never contain a quote).
+inline std::string quote(const std::filesystem::path& p) {
+  std::string out;
+  out.reserve(p.native().size() + 2);
+  out.push_back('\'');
+  out.append(p.native());
+  out.push_back('\'');
+  return out;
+}
 
 }  // namespace semexp::metrics::test
