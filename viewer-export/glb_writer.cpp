@@ -1,5 +1,7 @@
 #include "viewer-export/glb_writer.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -70,7 +72,8 @@ int add_colours(BinBuilder& b, const std::vector<Rgb8>& c, GlbColourEncoding enc
   if (enc == GlbColourEncoding::kUnsignedByte) {
     std::vector<uint8_t> flat;
     flat.reserve(c.size() * 4);
-    for (const auto& x : c) flat.insert(flat.end(), {x.r, x.g, x.b, uint8_t{255}});
+    auto q = [](uint8_t v) { return uint8_t(std::lround(255.0f * srgb_to_linear(v))); };
+    for (const auto& x : c) flat.insert(flat.end(), {q(x.r), q(x.g), q(x.b), uint8_t{255}});
     const int view = b.add_view(flat.data(), flat.size(), kArrayBuffer);
     return b.add_accessor({{"bufferView", view},
                            {"componentType", kUnsignedByte},
@@ -80,17 +83,18 @@ int add_colours(BinBuilder& b, const std::vector<Rgb8>& c, GlbColourEncoding enc
   }
   std::vector<float> flat;
   flat.reserve(c.size() * 3);
-  for (const auto& x : c) flat.insert(flat.end(), {x.r / 255.0f, x.g / 255.0f, x.b / 255.0f});
+  for (const auto& x : c) {
+    flat.insert(flat.end(), {srgb_to_linear(x.r), srgb_to_linear(x.g), srgb_to_linear(x.b)});
+  }
   const int view = b.add_view(flat.data(), flat.size() * sizeof(float), kArrayBuffer);
   return b.add_accessor(
       {{"bufferView", view}, {"componentType", kFloat}, {"count", c.size()}, {"type", "VEC3"}});
 }
 
-int add_indices(BinBuilder& b, const std::vector<uint32_t>& idx, size_t vertex_count) {
+int add_indices(BinBuilder& b, const std::vector<uint32_t>& idx) {
   const int view = b.add_view(idx.data(), idx.size() * sizeof(uint32_t), kElementArrayBuffer);
   uint32_t hi = 0;
   for (uint32_t i : idx) hi = std::max(hi, i);
-  (void)vertex_count;
   return b.add_accessor({{"bufferView", view},
                          {"componentType", kUnsignedInt},
                          {"count", idx.size()},
@@ -104,6 +108,17 @@ void put_u32(std::vector<uint8_t>& out, uint32_t v) {
 }
 
 }  // namespace
+
+float srgb_to_linear(uint8_t c) {
+  const float v = float(c) / 255.0f;
+  return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+}
+
+uint8_t linear_to_srgb(float v) {
+  v = std::clamp(v, 0.0f, 1.0f);
+  const float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+  return uint8_t(std::lround(255.0f * s));
+}
 
 Result<std::vector<uint8_t>> encode_glb(const std::vector<GlbNode>& nodes,
                                         const GlbOptions& options) {
@@ -130,7 +145,7 @@ Result<std::vector<uint8_t>> encode_glb(const std::vector<GlbNode>& nodes,
         idx.reserve(d.triangles.size() * 3);
         for (const auto& t : d.triangles) idx.insert(idx.end(), t.begin(), t.end());
         primitives.push_back({{"attributes", attributes},
-                              {"indices", add_indices(b, idx, d.positions.size())},
+                              {"indices", add_indices(b, idx)},
                               {"material", 0},
                               {"mode", 4}});
       }
@@ -148,7 +163,7 @@ Result<std::vector<uint8_t>> encode_glb(const std::vector<GlbNode>& nodes,
         json line_attributes = attributes;
         line_attributes.erase("NORMAL");
         primitives.push_back({{"attributes", line_attributes},
-                              {"indices", add_indices(b, idx, d.positions.size())},
+                              {"indices", add_indices(b, idx)},
                               {"material", 0},
                               {"mode", mode}});
       }
@@ -166,20 +181,22 @@ Result<std::vector<uint8_t>> encode_glb(const std::vector<GlbNode>& nodes,
     gnodes.push_back(std::move(gnode));
   }
 
-  json doc = {
-      {"asset", {{"version", "2.0"}, {"generator", "semexp viewer-export"}}},
-      {"scene", 0},
-      {"scenes", {{{"nodes", scene_nodes}}}},
-      {"nodes", gnodes},
-      // Vertex colours multiply the white base colour; rough and non-metallic like a scan.
-      {"materials",
-       {{{"name", "vertex_colour"},
-         {"doubleSided", true},
-         {"pbrMetallicRoughness",
-          {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}},
-           {"metallicFactor", 0.0},
-           {"roughnessFactor", 1.0}}}}}},
-  };
+  json doc = {{"asset", {{"version", "2.0"}, {"generator", "semexp viewer-export"}}}, {"scene", 0}};
+  // glTF forbids empty arrays: an empty export is a scene without nodes.
+  doc["scenes"] = json::array({json::object()});
+  if (!gnodes.empty()) {
+    doc["scenes"][0]["nodes"] = scene_nodes;
+    doc["nodes"] = gnodes;
+  }
+  if (!meshes.empty()) {
+    // Vertex colours multiply the white base colour; rough and non-metallic like a scan.
+    doc["materials"] = {{{"name", "vertex_colour"},
+                         {"doubleSided", true},
+                         {"pbrMetallicRoughness",
+                          {{"baseColorFactor", {1.0, 1.0, 1.0, 1.0}},
+                           {"metallicFactor", 0.0},
+                           {"roughnessFactor", 1.0}}}}};
+  }
   if (!meshes.empty()) doc["meshes"] = meshes;
   std::vector<uint8_t>& bin = b.bin();
   while (bin.size() % 4 != 0) bin.push_back(0);

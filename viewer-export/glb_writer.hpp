@@ -14,13 +14,20 @@
 
 namespace semexp::viewer_export {
 
+// glTF's COLOR_0 is linear: the writer converts the meshes' sRGB bytes (as cameras and the
+// other formats store them) to linear values, so viewers show the recorded colours.
 enum class GlbColourEncoding {
-  kUnsignedByte,  // VEC4 normalized unsigned bytes (alpha 255): 4 bytes a vertex
-  kFloat,         // VEC3 floats in [0, 1]
+  kFloat,         // VEC3 floats in [0, 1]: 12 bytes a vertex, exact
+  kUnsignedByte,  // VEC4 normalized unsigned bytes (alpha 255): 4 bytes a vertex, dark
+                  // colours quantised coarsely after linearisation
 };
 
+// sRGB byte to linear [0, 1] (the IEC 61966-2-1 transfer function) and back.
+float srgb_to_linear(uint8_t c);
+uint8_t linear_to_srgb(float v);
+
 struct GlbOptions {
-  GlbColourEncoding colours = GlbColourEncoding::kUnsignedByte;
+  GlbColourEncoding colours = GlbColourEncoding::kFloat;
   bool normals = true;  // NORMAL for primitives with triangles
 };
 

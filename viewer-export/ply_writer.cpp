@@ -39,7 +39,9 @@ std::string encode_ply(const Drawable& d, PlyEncoding encoding, std::string_view
   const bool ascii = encoding == PlyEncoding::kAscii;
   std::string out = "ply\nformat ";
   out += ascii ? "ascii 1.0\n" : "binary_little_endian 1.0\n";
-  out += "comment semexp viewer-export; min_distance in metres, -1 = never observed\n";
+  out +=
+      "comment semexp viewer-export; scalar_min_distance: minimum observed range in metres, -1 = "
+      "never observed\n";
   if (!comment.empty()) {
     std::string c(comment);
     for (char& ch : c) {
@@ -50,7 +52,7 @@ std::string encode_ply(const Drawable& d, PlyEncoding encoding, std::string_view
   out += "element vertex " + std::to_string(d.positions.size()) + "\n";
   out += "property float x\nproperty float y\nproperty float z\n";
   out += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  out += "property float min_distance\n";
+  out += "property float scalar_min_distance\n";
   if (!d.triangles.empty()) {
     out += "element face " + std::to_string(d.triangles.size()) + "\n";
     out += "property list uchar int vertex_indices\n";

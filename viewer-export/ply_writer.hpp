@@ -1,7 +1,9 @@
 #pragma once
 // PLY written by hand (Debian's assimp binary PLY exporter corrupts files with vertex colours):
-// vertex x y z (float), red green blue (uchar), min_distance (float, metres; -1 = never
+// vertex x y z (float), red green blue (uchar), scalar_min_distance (float, metres; -1 = never
 // observed), face vertex_indices (list uchar int), edge vertex1 vertex2 (int) for lines.
+// The `scalar_` prefix is CloudCompare's convention: it loads the property as a scalar field
+// named "min_distance"; other readers see a plain float property.
 
 #include <string>
 #include <string_view>
