@@ -188,6 +188,32 @@ TEST(Plan, SurfacesNoPoseCanImproveEndTheRunAfterTheStall) {
   EXPECT_EQ(planner.iteration(), uint64_t(c.stall_iterations));
 }
 
+TEST(Plan, FrontiersBehindInvalidDepthEndTheRunAfterTheStall) {
+  // Unknown space remains, but every history image says depth is invalid in every direction:
+  // candidates are rejected and the current position's gains are masked to zero.
+  auto map = make_room(2.0f);
+  map->set_unknown(box(3.4f, 0.2f, 0.2f, 5.8f, 3.8f, 2.8f));
+  const Image<uint8_t> invalid(36, 10, 0);
+  for (float x = 0.5f; x < 6; x += 1)
+    for (float y = 0.5f; y < 4; y += 1)
+      for (float z = 0.5f; z < 3; z += 1) map->set_history({x, y, z}, invalid);
+  map->finalize();
+  PlannerConfig c;
+  c.stall_iterations = 2;
+  Planner planner(c, 1);
+  auto first = planner.next(*map, start_state().position_W, 0.0f, 0.0f);
+  ASSERT_TRUE(first.is_ok());
+  EXPECT_GT(first->termination.frontiers, 0u);
+  EXPECT_EQ(first->candidates.size(), 1u);
+  EXPECT_GT(first->stats.sampling.rejected_history, 0u);
+  EXPECT_EQ(first->termination.best_gain, 0.0f);
+  EXPECT_FALSE(first->termination.terminate);
+  auto second = planner.next(*map, start_state().position_W, 0.0f, 1.0f);
+  ASSERT_TRUE(second.is_ok());
+  EXPECT_TRUE(second->termination.terminate);
+  EXPECT_EQ(second->termination.reason, TerminationReason::kNoGain);
+}
+
 TEST(Plan, PlannerReplaysTheSameSequence) {
   auto map = half_explored();
   PlannerConfig c;
