@@ -1,6 +1,6 @@
 // semexp record: a closed-loop simulated flight streamed into a log.
-#include <CLI/CLI.hpp>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <csignal>
@@ -84,8 +84,8 @@ int run_record(const RecordArgs& a) {
   std::printf(
       "%s: %s (%s) after %.1f s simulated, %llu frames, %llu plans, explored %.1f m3, %zu "
       "objects, %.1f s wall\n",
-      a.output.c_str(), recorder::flight_end_name(r.end), r.message.c_str(),
-      r.progress.sim_time_s, static_cast<unsigned long long>(r.progress.frames),
+      a.output.c_str(), recorder::flight_end_name(r.end), r.message.c_str(), r.progress.sim_time_s,
+      static_cast<unsigned long long>(r.progress.frames),
       static_cast<unsigned long long>(r.progress.plans), r.progress.explored_volume_m3,
       r.progress.objects, r.wall_seconds);
   switch (r.end) {

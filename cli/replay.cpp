@@ -57,18 +57,19 @@ int run_replay(const ReplayArgs& a) {
                      {"verified", a.verify && !r->divergence}};
     if (r->divergence) {
       const auto& d = *r->divergence;
-      j["divergence"] = {{"time_ns", d.time_ns},         {"topic", d.topic},
-                         {"event", d.event_sequence},    {"frame_index", d.frame_index},
-                         {"field", d.field},             {"logged", d.logged},
+      j["divergence"] = {{"time_ns", d.time_ns},      {"topic", d.topic},
+                         {"event", d.event_sequence}, {"frame_index", d.frame_index},
+                         {"field", d.field},          {"logged", d.logged},
                          {"replayed", d.replayed}};
     }
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("%s: replayed %llu calls (%llu frames, %llu plans) over %.1f s of log in %.2f s: "
-                "%.1fx real time\n",
-                a.file.c_str(), static_cast<unsigned long long>(r->calls),
-                static_cast<unsigned long long>(r->frames),
-                static_cast<unsigned long long>(r->plans), span, r->wall_seconds, r->speed());
+    std::printf(
+        "%s: replayed %llu calls (%llu frames, %llu plans) over %.1f s of log in %.2f s: "
+        "%.1fx real time\n",
+        a.file.c_str(), static_cast<unsigned long long>(r->calls),
+        static_cast<unsigned long long>(r->frames), static_cast<unsigned long long>(r->plans), span,
+        r->wall_seconds, r->speed());
     if (r->divergence) {
       std::printf("%s\n", r->divergence->describe().c_str());
     } else if (a.verify) {

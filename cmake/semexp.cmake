@@ -1,6 +1,11 @@
 # Shared build settings and helpers for semexp targets.
 
 set(SEMEXP_WARNINGS -Wall -Wextra -Wpedantic -Wno-missing-field-initializers)
+# GCC 12's -O2 flow analysis reports false positives inside libstdc++ (std::string and
+# std::map copies: GCC bugs 105329, 107138); they are not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND SEMEXP_WARNINGS -Wno-restrict -Wno-maybe-uninitialized)
+endif()
 if(SEMEXP_WERROR)
   list(APPEND SEMEXP_WARNINGS -Werror)
 endif()
@@ -43,7 +48,10 @@ function(semexp_test)
   add_executable(${T_NAME} ${srcs})
   target_compile_options(${T_NAME} PRIVATE ${SEMEXP_WARNINGS})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${T_NAME} PRIVATE SEMEXP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                               SEMEXP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # Relative to the repository root, where the tests run: the same flags in every clone, so
+  # ccache (with CCACHE_BASEDIR, see scripts/test.sh) serves one clone's objects to another.
+  file(RELATIVE_PATH binary_rel ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  target_compile_definitions(${T_NAME} PRIVATE SEMEXP_SOURCE_DIR="."
+                                               SEMEXP_BINARY_DIR="${binary_rel}")
   gtest_discover_tests(${T_NAME} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()

@@ -66,8 +66,8 @@ void describe(V& v, PlannerConfig& c) {
   v.field("max_goal_shift", c.max_goal_shift);
   v.field("robot_radius", c.robot_radius);
   v.choice("path_mode", c.path_mode,
-           std::vector<std::pair<std::string, PathMode>>{{"shared_tree", PathMode::kSharedTree},
-                                                         {"per_candidate", PathMode::kPerCandidate}});
+           std::vector<std::pair<std::string, PathMode>>{
+               {"shared_tree", PathMode::kSharedTree}, {"per_candidate", PathMode::kPerCandidate}});
   v.field("ompl_iterations", c.ompl_iterations);
   v.field("ompl_iterations_per_candidate", c.ompl_iterations_per_candidate);
   v.field("planner_range", c.planner_range);

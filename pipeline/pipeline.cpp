@@ -82,12 +82,12 @@ Result<IntegrateOutput> Pipeline::integrate(const FrameInput& input) {
     return prefixed(s, "frame " + std::to_string(input.frame_index));
   }
   if (frame.camera.width != config_.camera.width || frame.camera.height != config_.camera.height) {
-    return error(ErrorCode::kBadInput,
-                 "frame " + std::to_string(input.frame_index) + ": image size " +
-                     std::to_string(frame.camera.width) + " x " +
-                     std::to_string(frame.camera.height) + " differs from the configured " +
-                     std::to_string(config_.camera.width) + " x " +
-                     std::to_string(config_.camera.height));
+    return error(ErrorCode::kBadInput, "frame " + std::to_string(input.frame_index) +
+                                           ": image size " + std::to_string(frame.camera.width) +
+                                           " x " + std::to_string(frame.camera.height) +
+                                           " differs from the configured " +
+                                           std::to_string(config_.camera.width) + " x " +
+                                           std::to_string(config_.camera.height));
   }
   // Detections of the classes of interest only (paper IV-B: one object map per instance of a
   // class of interest); the rest stay in the background map.

@@ -71,8 +71,8 @@ class PipelinePlanningMap final : public PlanningMap {
     return ray;
   }
 
-  ObjectRay cast_objects(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
-                         float d_min, float d_max) const override {
+  ObjectRay cast_objects(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float d_min,
+                         float d_max) const override {
     ObjectRay ray;
     if (p_.objects().objects().empty()) return ray;
     const auto hit = p_.objects().raycast(origin_W, dir_W, d_max);
@@ -125,8 +125,8 @@ class PipelinePlanningMap final : public PlanningMap {
   uint64_t background_pending_count(float d_bg) const override {
     // occupied_min_distance_ is sorted: count the entries beyond d_bg.
     return uint64_t(occupied_min_distance_.end() - std::upper_bound(occupied_min_distance_.begin(),
-                                                                     occupied_min_distance_.end(),
-                                                                     d_bg));
+                                                                    occupied_min_distance_.end(),
+                                                                    d_bg));
   }
 
  private:

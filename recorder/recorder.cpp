@@ -47,8 +47,7 @@ Status Recorder::initialise(uint64_t time_ns, const Eigen::Vector3f& start_W) {
   return schedule_->write_initialise(time_ns, start_W, out, timings);
 }
 
-Result<pipeline::IntegrateOutput> Recorder::add_frame(uint64_t time_ns,
-                                                      pipeline::FrameInput input,
+Result<pipeline::IntegrateOutput> Recorder::add_frame(uint64_t time_ns, pipeline::FrameInput input,
                                                       const Eigen::Isometry3f& T_WB,
                                                       const std::vector<uint32_t>& gt_ids) {
   if (Status s = pipeline::validate(input.frame); !s) {

@@ -37,8 +37,8 @@ struct RunConfig {
   std::string scene = "data/scenes/aws_small_house";
   Method method = Method::kSemantic;
   uint64_t seed = 1;
-  double max_time = 300.0;       // simulated seconds
-  double camera_rate_hz = 10.0;  // frames per simulated second
+  double max_time = 300.0;                            // simulated seconds
+  double camera_rate_hz = 10.0;                       // frames per simulated second
   Eigen::Vector3f start_position{0.4f, -2.0f, 1.2f};  // body origin, world, metres
   float start_yaw = 0.0f;
   // Map bounds: empty = the scene's bounds (a simulated run knows its volume; a real flight

@@ -79,12 +79,12 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   if (!camera) return camera.status();
   const float clearance = (*camera)->distance_to_surface(rc.start_position, 10.0f);
   if (clearance <= rc.mav.radius) {
-    return error(ErrorCode::kInvalidArgument,
-                 "start_position (" + std::to_string(rc.start_position.x()) + ", " +
-                     std::to_string(rc.start_position.y()) + ", " +
-                     std::to_string(rc.start_position.z()) + ") is in collision: " +
-                     std::to_string(clearance) + " m from the scene, the MAV radius is " +
-                     std::to_string(rc.mav.radius) + " m");
+    return error(
+        ErrorCode::kInvalidArgument,
+        "start_position (" + std::to_string(rc.start_position.x()) + ", " +
+            std::to_string(rc.start_position.y()) + ", " + std::to_string(rc.start_position.z()) +
+            ") is in collision: " + std::to_string(clearance) +
+            " m from the scene, the MAV radius is " + std::to_string(rc.mav.radius) + " m");
   }
   pipeline::PipelineConfig pc = rc.resolved_pipeline();
   if (pc.background.bounds.isEmpty()) {
@@ -93,8 +93,8 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
     pc.background.bounds = rc.bounds.isEmpty() ? scene->bounds() : rc.bounds;
   }
   // The initial free sphere must not reach into the scene: it is free space by assumption.
-  const float free_radius = std::min(pc.background.initial_free_radius,
-                                     clearance - 2.0f * pc.background.resolution);
+  const float free_radius =
+      std::min(pc.background.initial_free_radius, clearance - 2.0f * pc.background.resolution);
   if (free_radius < rc.mav.radius) {
     return error(ErrorCode::kInvalidArgument,
                  "start_position: only " + std::to_string(clearance) +
@@ -148,8 +148,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   start.position = rc.start_position;
   start.yaw = rc.start_yaw;
   sim::Mav mav(rc.mav, start);
-  (void)rec.event(0, semexp::RunEvent::KIND_RUN_START, "simulated flight", rc.start_position,
-                  "ok");
+  (void)rec.event(0, semexp::RunEvent::KIND_RUN_START, "simulated flight", rc.start_position, "ok");
   if (Status s = rec.initialise(0, rc.start_position); !s) {
     return finish(FlightEnd::kError, s.message(), 0, rc.start_position);
   }

@@ -43,7 +43,7 @@ struct FlightResult {
 
 struct FlightOptions {
   RunConfig config;
-  std::string output;                      // the log's path
+  std::string output;                       // the log's path
   const std::atomic<bool>* stop = nullptr;  // set by a signal handler: end the run cleanly
   // Called about once per simulated second.
   std::function<void(const FlightProgress&)> on_progress;

@@ -19,7 +19,8 @@ Result<cv::Mat> read_png(const std::string& path, int flags, const char* what) {
   try {
     m = cv::imread(path, flags);
   } catch (const cv::Exception& e) {
-    return error(ErrorCode::kBadInput, path + ": cannot decode the " + what + " image: " + e.what());
+    return error(ErrorCode::kBadInput,
+                 path + ": cannot decode the " + what + " image: " + e.what());
   }
   if (m.empty()) return error(ErrorCode::kBadInput, path + ": cannot read the " + what + " image");
   return m;
@@ -37,8 +38,8 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
   RecorderOptions ro;
   ro.header.source = "tum:" + dir;
   ro.header.method = "import";
-  ro.header.config_yaml = "source: tum\nsequence: \"" + dir + "\"\ndepth_scale: " +
-                          std::to_string(options.sequence.depth_scale) + "\n";
+  ro.header.config_yaml = "source: tum\nsequence: \"" + dir +
+                          "\"\ndepth_scale: " + std::to_string(options.sequence.depth_scale) + "\n";
   auto rec_or = Recorder::open(output, ro, options.pipeline, options.seed);
   if (!rec_or) return rec_or.status();
   Recorder& rec = **rec_or;
@@ -52,8 +53,9 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
     auto depth = read_png(tf.depth_path, cv::IMREAD_ANYDEPTH, "depth");
     if (!depth) return depth.status();
     if (depth->type() != CV_16UC1) {
-      return error(ErrorCode::kBadInput, tf.depth_path + ": a depth image must be 16-bit single "
-                                                         "channel");
+      return error(ErrorCode::kBadInput, tf.depth_path +
+                                             ": a depth image must be 16-bit single "
+                                             "channel");
     }
     if (depth->cols != cam.width || depth->rows != cam.height) {
       return error(ErrorCode::kBadInput,
@@ -81,7 +83,8 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
       in.frame.rgb = Image<pipeline::Rgb8>(cam.width, cam.height);
       for (int y = 0; y < cam.height; ++y) {
         const cv::Vec3b* row = bgr->ptr<cv::Vec3b>(y);
-        for (int x = 0; x < cam.width; ++x) in.frame.rgb.at(x, y) = {row[x][2], row[x][1], row[x][0]};
+        for (int x = 0; x < cam.width; ++x)
+          in.frame.rgb.at(x, y) = {row[x][2], row[x][1], row[x][0]};
       }
     }
     std::vector<uint32_t> ids;

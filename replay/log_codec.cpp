@@ -199,9 +199,10 @@ semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame
   semexp::MapDelta m;
   m.set_frame_index(frame_index);
   m.set_map_version(map_version);
-  m.set_kind(d.kind == pipeline::MapDeltaOutput::Kind::kBackground ? semexp::MapDelta::KIND_BACKGROUND
-             : d.kind == pipeline::MapDeltaOutput::Kind::kObject   ? semexp::MapDelta::KIND_OBJECT
-                                                                   : semexp::MapDelta::KIND_HISTORY);
+  m.set_kind(d.kind == pipeline::MapDeltaOutput::Kind::kBackground
+                 ? semexp::MapDelta::KIND_BACKGROUND
+             : d.kind == pipeline::MapDeltaOutput::Kind::kObject ? semexp::MapDelta::KIND_OBJECT
+                                                                 : semexp::MapDelta::KIND_HISTORY);
   m.set_object_id(d.object_id);
   m.set_class_name(d.class_name);
   m.set_encoding_version(1);
@@ -217,11 +218,10 @@ semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame
 Status ScheduleWriter::write_deltas(uint64_t time_ns, uint64_t frame_index,
                                     const pipeline::IntegrateOutput& out) {
   for (const auto& d : out.deltas) {
-    const auto topic = d.kind == pipeline::MapDeltaOutput::Kind::kObject
-                           ? log::kTopicObjectsDelta
-                           : d.kind == pipeline::MapDeltaOutput::Kind::kHistory
-                                 ? log::kTopicHistoryDelta
-                                 : log::kTopicBackgroundDelta;
+    const auto topic = d.kind == pipeline::MapDeltaOutput::Kind::kObject ? log::kTopicObjectsDelta
+                       : d.kind == pipeline::MapDeltaOutput::Kind::kHistory
+                           ? log::kTopicHistoryDelta
+                           : log::kTopicBackgroundDelta;
     auto m = delta_message(d, frame_index, out.map_version, options_.digest_only);
     if (Status s = w_.write(topic, time_ns, m); !s) return s;
   }
@@ -280,7 +280,7 @@ semexp::Plan plan_message(const pipeline::Plan& plan, uint64_t map_version) {
     w->set_yaw(i < plan.path.yaws.size() ? plan.path.yaws[i] : 0.0f);
   }
   auto* st = m.mutable_stats();
-  st->set_ompl_iterations(plan.stats.paths.iterations);
+  st->set_ompl_iterations(plan.stats.paths.ompl_iterations);
   st->set_ompl_vertices(plan.stats.paths.tree_vertices);
   st->set_candidates_sampled(uint32_t(plan.candidates.size()));
   uint32_t reachable = 0;
@@ -367,10 +367,12 @@ struct Group {
 Result<pipeline::FrameInput> decode_frame(const log::LogReader& r, const Group& g,
                                           const pipeline::PinholeCamera& camera,
                                           uint64_t frame_index) {
-  if (!g.depth) return error(ErrorCode::kBadInput, where(r, log::kTopicCameraDepth, g.time_ns) +
-                                                       ": the integrated frame has no depth");
-  if (!g.T_WC) return error(ErrorCode::kBadInput, where(r, log::kTopicTf, g.time_ns) +
-                                                      ": the integrated frame has no camera pose");
+  if (!g.depth)
+    return error(ErrorCode::kBadInput, where(r, log::kTopicCameraDepth, g.time_ns) +
+                                           ": the integrated frame has no depth");
+  if (!g.T_WC)
+    return error(ErrorCode::kBadInput,
+                 where(r, log::kTopicTf, g.time_ns) + ": the integrated frame has no camera pose");
   pipeline::FrameInput in;
   in.frame_index = frame_index;
   in.frame.camera = camera;
@@ -378,11 +380,11 @@ Result<pipeline::FrameInput> decode_frame(const log::LogReader& r, const Group& 
   const auto& d = *g.depth;
   if (d.encoding() != "16UC1" || int(d.width()) != w || int(d.height()) != h ||
       d.step() != uint32_t(w) * 2 || d.data().size() != size_t(w) * size_t(h) * 2) {
-    return error(ErrorCode::kBadInput,
-                 where(r, log::kTopicCameraDepth, g.time_ns) + ": expected " + std::to_string(w) +
-                     " x " + std::to_string(h) + " 16UC1, got " + std::to_string(d.width()) +
-                     " x " + std::to_string(d.height()) + " " + d.encoding() + " with " +
-                     std::to_string(d.data().size()) + " bytes");
+    return error(ErrorCode::kBadInput, where(r, log::kTopicCameraDepth, g.time_ns) + ": expected " +
+                                           std::to_string(w) + " x " + std::to_string(h) +
+                                           " 16UC1, got " + std::to_string(d.width()) + " x " +
+                                           std::to_string(d.height()) + " " + d.encoding() +
+                                           " with " + std::to_string(d.data().size()) + " bytes");
   }
   std::vector<uint16_t> mm(size_t(w) * size_t(h));
   std::memcpy(mm.data(), d.data().data(), mm.size() * 2);
@@ -391,9 +393,9 @@ Result<pipeline::FrameInput> decode_frame(const log::LogReader& r, const Group& 
     const auto& c = *g.rgb;
     if (c.encoding() != "rgb8" || int(c.width()) != w || int(c.height()) != h ||
         c.step() != uint32_t(w) * 3 || c.data().size() != size_t(w) * size_t(h) * 3) {
-      return error(ErrorCode::kBadInput, where(r, log::kTopicCameraRgb, g.time_ns) +
-                                             ": expected " + std::to_string(w) + " x " +
-                                             std::to_string(h) + " rgb8");
+      return error(ErrorCode::kBadInput, where(r, log::kTopicCameraRgb, g.time_ns) + ": expected " +
+                                             std::to_string(w) + " x " + std::to_string(h) +
+                                             " rgb8");
     }
     in.frame.rgb = Image<pipeline::Rgb8>(w, h);
     std::memcpy(in.frame.rgb.data.data(), c.data().data(), c.data().size());
@@ -408,10 +410,10 @@ Result<pipeline::FrameInput> decode_frame(const log::LogReader& r, const Group& 
   if (g.segmentation) {
     const auto& seg = *g.segmentation;
     if (int(seg.width()) != w || int(seg.height()) != h) {
-      return error(ErrorCode::kBadInput,
-                   where(r, log::kTopicSegmentation, g.time_ns) + ": mask size " +
-                       std::to_string(seg.width()) + " x " + std::to_string(seg.height()) +
-                       " differs from the camera's");
+      return error(ErrorCode::kBadInput, where(r, log::kTopicSegmentation, g.time_ns) +
+                                             ": mask size " + std::to_string(seg.width()) + " x " +
+                                             std::to_string(seg.height()) +
+                                             " differs from the camera's");
     }
     for (int i = 0; i < seg.instances_size(); ++i) {
       const auto& inst = seg.instances(i);
@@ -445,7 +447,9 @@ Status ScheduleReader::read(uint64_t until_ns,
   bool stop = false;
   Status failure;
 
-  auto flush = [&]() -> bool {
+  // at_end: this is the log's last log time. A log cut by a crash (and recovered) may hold
+  // only part of its last call's messages: that call is not replayed.
+  auto flush = [&](bool at_end) -> bool {
     if (!have_group) return true;
     std::sort(group.events.begin(), group.events.end(),
               [](const auto& a, const auto& b) { return a.sequence() < b.sequence(); });
@@ -455,13 +459,17 @@ Status ScheduleReader::read(uint64_t until_ns,
       call.event = e;
       if (e.call() == semexp::PipelineEvent::CALL_INTEGRATE && e.status() == "ok") {
         if (!camera) {
-          failure = error(ErrorCode::kBadInput, where(r, log::kTopicCameraCalibration,
-                                                      group.time_ns) +
-                                                    ": a frame before any camera calibration");
+          failure =
+              error(ErrorCode::kBadInput, where(r, log::kTopicCameraCalibration, group.time_ns) +
+                                              ": a frame before any camera calibration");
           return false;
         }
         auto in = decode_frame(r, group, *camera, e.frame_index());
         if (!in) {
+          if (at_end) {
+            stop = true;
+            return false;
+          }
           failure = in.status();
           return false;
         }
@@ -501,7 +509,7 @@ Status ScheduleReader::read(uint64_t until_ns,
                    std::string(log::kTopicPlan)};
   Status s = r.read(filter, [&](const mcap::MessageView& view) -> bool {
     if (have_group && view.log_time != group.time_ns) {
-      if (!flush()) return false;
+      if (!flush(false)) return false;
     }
     if (view.log_time > until_ns) {
       stop = true;
@@ -566,7 +574,7 @@ Status ScheduleReader::read(uint64_t until_ns,
   });
   if (!failure.is_ok()) return failure;
   if (!s.is_ok()) return s;
-  if (!stop) flush();
+  if (!stop) flush(true);
   return failure;
 }
 

@@ -66,8 +66,8 @@ class ScheduleWriter {
                          uint64_t map_version_before, const pipeline::IntegrateOutput& out,
                          const CallTimings& timings);
   // A failed call (the frame was rejected): the event with its status, no outputs.
-  Status write_failed_call(uint64_t time_ns, semexp::PipelineEvent::Call call,
-                           uint64_t frame_index, const std::string& status);
+  Status write_failed_call(uint64_t time_ns, semexp::PipelineEvent::Call call, uint64_t frame_index,
+                           const std::string& status);
   Status write_plan(uint64_t time_ns, const Eigen::Vector3f& position_W, float yaw,
                     double elapsed_s, uint64_t map_version, const pipeline::Plan& plan,
                     const CallTimings& timings);
@@ -75,8 +75,7 @@ class ScheduleWriter {
   uint64_t events_written() const { return sequence_; }
 
  private:
-  Status write_deltas(uint64_t time_ns, uint64_t frame_index,
-                      const pipeline::IntegrateOutput& out);
+  Status write_deltas(uint64_t time_ns, uint64_t frame_index, const pipeline::IntegrateOutput& out);
   semexp::PipelineEvent event(semexp::PipelineEvent::Call call, const CallTimings& timings);
 
   log::LogWriter& w_;

@@ -114,8 +114,8 @@ class FirstDifference : public pb::util::MessageDifferencer::Reporter {
     }
     return s.str();
   }
-  void record(const std::vector<pb::util::MessageDifferencer::SpecificField>& path,
-              std::string va, std::string vb) {
+  void record(const std::vector<pb::util::MessageDifferencer::SpecificField>& path, std::string va,
+              std::string vb) {
     if (found) return;
     found = true;
     field = name(path);
@@ -147,9 +147,10 @@ bool differ(const pb::Message& logged, const pb::Message& replayed, Divergence& 
     size_t i = 0;
     while (i < x.size() && i < y.size() && x[i] == y[i]) ++i;
     d.field = "payload[" + std::to_string(i) + "]";
-    d.logged = i < x.size() ? std::to_string(uint8_t(x[i])) : "(end, " + std::to_string(x.size()) + " bytes)";
-    d.replayed =
-        i < y.size() ? std::to_string(uint8_t(y[i])) : "(end, " + std::to_string(y.size()) + " bytes)";
+    d.logged = i < x.size() ? std::to_string(uint8_t(x[i]))
+                            : "(end, " + std::to_string(x.size()) + " bytes)";
+    d.replayed = i < y.size() ? std::to_string(uint8_t(y[i]))
+                              : "(end, " + std::to_string(y.size()) + " bytes)";
   }
   return true;
 }
@@ -169,9 +170,9 @@ std::string_view delta_topic(semexp::MapDelta::Kind kind) {
 
 std::string Divergence::describe() const {
   std::ostringstream s;
-  s << "divergence at log time " << time_ns << " ns (" << double(time_ns) / 1e9 << " s), "
-    << topic << ", event " << event_sequence << ", frame " << frame_index << ": " << field
-    << ": logged " << logged << ", replayed " << replayed;
+  s << "divergence at log time " << time_ns << " ns (" << double(time_ns) / 1e9 << " s), " << topic
+    << ", event " << event_sequence << ", frame " << frame_index << ": " << field << ": logged "
+    << logged << ", replayed " << replayed;
   return s.str();
 }
 
@@ -191,7 +192,7 @@ Result<pipeline::PipelineConfig> logged_pipeline_config(const log::LogReader& re
 }
 
 Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& options,
-                                const CallObserver& observer) {
+                                const CallObserver& observer, const EndObserver& on_end) {
   auto reader = log::LogReader::open(path);
   if (!reader) return reader.status();
   auto config = logged_pipeline_config(*reader);
@@ -231,7 +232,16 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
   Status failure;
   const auto wall0 = std::chrono::steady_clock::now();
   ScheduleReader schedule(*reader);
+  size_t next_pause = 0;
+  auto pause_until = [&](uint64_t t_ns, bool inclusive) {
+    while (
+        options.on_pause && next_pause < options.pause_ns.size() &&
+        (inclusive ? options.pause_ns[next_pause] <= t_ns : options.pause_ns[next_pause] < t_ns)) {
+      options.on_pause(pipe, options.pause_ns[next_pause++]);
+    }
+  };
   Status s = schedule.read(options.until_ns, [&](LoggedCall& call) -> bool {
+    pause_until(call.time_ns, false);
     const auto& e = call.event;
     if (result.calls == 0) result.first_ns = call.time_ns;
     result.last_ns = call.time_ns;
@@ -287,7 +297,8 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         ++result.frames;
         if (!o) {
           if (options.verify) {
-            diverge(log::kTopicPipelineEvents, "status", "\"ok\"", "\"" + o.status().message() + "\"");
+            diverge(log::kTopicPipelineEvents, "status", "\"ok\"",
+                    "\"" + o.status().message() + "\"");
             return false;
           }
           failure = o.status();
@@ -313,12 +324,12 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
               ++j;
             }
             if (j == o->deltas.size()) {
-              diverge(delta_topic(logged.kind()), "kind", semexp::MapDelta::Kind_Name(logged.kind()),
-                      "(none)");
+              diverge(delta_topic(logged.kind()), "kind",
+                      semexp::MapDelta::Kind_Name(logged.kind()), "(none)");
               return false;
             }
-            const auto replayed = delta_message(o->deltas[j], in.frame_index, o->map_version,
-                                                logged.digest_only());
+            const auto replayed =
+                delta_message(o->deltas[j], in.frame_index, o->map_version, logged.digest_only());
             Divergence d;
             if (differ(logged, replayed, d)) {
               diverge(delta_topic(logged.kind()), d.field, d.logged, d.replayed);
@@ -342,7 +353,8 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         ++result.plans;
         if (!plan) {
           if (options.verify) {
-            diverge(log::kTopicPipelineEvents, "status", "\"ok\"", "\"" + plan.status().message() + "\"");
+            diverge(log::kTopicPipelineEvents, "status", "\"ok\"",
+                    "\"" + plan.status().message() + "\"");
             return false;
           }
           failure = plan.status();
@@ -386,6 +398,10 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!s) return s;
   if (!failure) return failure;
+  if (!result.divergence) {
+    pause_until(std::numeric_limits<uint64_t>::max(), true);
+    if (on_end) on_end(pipe);
+  }
   if (out_log) {
     if (Status c = out_log->close(); !c) return c;
   }

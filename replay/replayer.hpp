@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "common/result.hpp"
 #include "pipeline/pipeline.hpp"
@@ -26,6 +27,11 @@ struct ReplayOptions {
   std::string config_yaml;
   std::string config_source;  // names config_yaml in errors
   std::string output;         // write a new log here (what-if); empty = none
+  // Times (log time, ns, ascending) at which `on_pause` sees the pipeline's state: after every
+  // call at or before the time and before any later one (the map "at" that time). Times after
+  // the last call see the final state.
+  std::vector<uint64_t> pause_ns;
+  std::function<void(const pipeline::Pipeline&, uint64_t time_ns)> on_pause;
 };
 
 struct Divergence {
@@ -50,8 +56,11 @@ struct ReplayResult {
 // any time); return false to stop.
 using CallObserver = std::function<bool(const pipeline::Pipeline&, const LoggedCall&)>;
 
+// Called once after the last call with the final state (unless replay failed or stopped).
+using EndObserver = std::function<void(const pipeline::Pipeline&)>;
+
 Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& options,
-                                const CallObserver& observer = {});
+                                const CallObserver& observer = {}, const EndObserver& on_end = {});
 
 // The pipeline configuration a log was recorded with (its pipeline_config_yaml).
 Result<pipeline::PipelineConfig> logged_pipeline_config(const log::LogReader& reader);

@@ -10,10 +10,11 @@ build_pkgs=(
   libassimp-dev libcgal-dev libgmp-dev libmpfr-dev libembree-dev
   libzstd-dev liblz4-dev zlib1g-dev libprotobuf-dev protobuf-compiler
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  nodejs npm
 )
 # Tools nobody here wrote that the tests check semexp against.
 check_pkgs=(
-  nodejs npm python3 python3-numpy python3-open3d cloudcompare f3d xvfb xauth chromium
+  python3 python3-numpy python3-open3d cloudcompare f3d xvfb xauth chromium
 )
 
 pkgs=("${build_pkgs[@]}")

@@ -5,11 +5,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=$(nproc)
+# ccache keys on paths relative to the clone, so a fresh clone reuses earlier builds' objects.
+export CCACHE_BASEDIR="$PWD"
 
 bash scripts/install-deps.sh
-if [[ -f tests/node/package-lock.json ]]; then
-  (cd tests/node && npm ci --no-audit --no-fund --silent)
-fi
+# npm packages: @mcap/core and @foxglove/schemas for the interop tests, three.js for the viewer.
+for dir in tests/node viewer-export/web; do
+  if [[ -f $dir/package-lock.json ]]; then
+    npm ci --prefix "$dir" --no-audit --no-fund --silent
+  fi
+done
 
 echo "== format check"
 git ls-files '*.cpp' '*.hpp' '*.h' '*.cc' | xargs -r clang-format --dry-run -Werror

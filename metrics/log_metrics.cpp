@@ -1,0 +1,171 @@
+#include "metrics/log_metrics.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include "log/log_reader.hpp"
+#include "pipeline/mapping/background_mesh.hpp"
+#include "replay/replayer.hpp"
+#include "sim/sha256.hpp"
+
+namespace semexp::metrics {
+
+GroundTruth ground_truth_from_scene(const sim::Scene& scene) {
+  GroundTruth gt;
+  gt.mesh.vertices = scene.vertices();
+  gt.mesh.faces = scene.faces();
+  gt.mesh.colors.reserve(scene.vertex_colors().size());
+  for (const auto& c : scene.vertex_colors()) gt.mesh.colors.push_back({c[0], c[1], c[2]});
+  if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
+  gt.face_instance = scene.face_instance();
+  // Area-weighted centroids of each instance's faces (what a reconstruction's surface centroid
+  // approximates).
+  std::map<uint32_t, std::pair<Eigen::Vector3d, double>> acc;
+  for (size_t f = 0; f < gt.mesh.faces.size(); ++f) {
+    const auto& t = gt.mesh.faces[f];
+    const Eigen::Vector3d a = gt.mesh.vertices[t[0]].cast<double>();
+    const Eigen::Vector3d b = gt.mesh.vertices[t[1]].cast<double>();
+    const Eigen::Vector3d c = gt.mesh.vertices[t[2]].cast<double>();
+    const double area = 0.5 * (b - a).cross(c - a).norm();
+    auto& [sum, w] = acc[gt.face_instance[f]];
+    if (w == 0.0) sum.setZero();
+    sum += area * (a + b + c) / 3.0;
+    w += area;
+  }
+  for (const auto& inst : scene.instances()) {
+    GtInstance g;
+    g.id = inst.id;
+    g.class_name = inst.class_name;
+    g.aabb.min_W = inst.aabb.min();
+    g.aabb.max_W = inst.aabb.max();
+    auto it = acc.find(inst.id);
+    g.centroid_W = (it != acc.end() && it->second.second > 0)
+                       ? Eigen::Vector3f((it->second.first / it->second.second).cast<float>())
+                       : Eigen::Vector3f(inst.aabb.center());
+    gt.instances.push_back(std::move(g));
+  }
+  gt.bounds.min_W = scene.bounds().min();
+  gt.bounds.max_W = scene.bounds().max();
+  return gt;
+}
+
+Result<std::string> file_sha256(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return error(ErrorCode::kNotFound, path + ": cannot open");
+  sim::Sha256 h;
+  std::vector<char> buf(1 << 20);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    h.update(buf.data(), size_t(in.gcount()));
+  }
+  return h.hex_digest();
+}
+
+namespace {
+
+Reconstruction reconstruction_of(const pipeline::Pipeline& p, const Eigen::AlignedBox3f& bounds) {
+  Reconstruction r;
+  r.background = pipeline::mesh_background(p.background());
+  for (const auto& obj : p.objects().objects()) {
+    ReconstructedObject o;
+    o.id = obj->id();
+    o.class_name = obj->class_name();
+    o.centroid_W = obj->centroid();
+    o.mesh = obj->mesh();
+    if (o.mesh.empty()) continue;
+    r.objects.push_back(std::move(o));
+  }
+  r.explored_volume_m3 = p.background().explored_volume(bounds);
+  return r;
+}
+
+}  // namespace
+
+Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetricsOptions& options) {
+  if (!(options.every_s > 0.0)) {
+    return error(ErrorCode::kInvalidArgument, "--every: must be a positive number of seconds");
+  }
+  auto reader = log::LogReader::open(log_path);
+  if (!reader) return reader.status();
+  const auto& info = reader->run_info();
+  const std::string scene_path = options.gt_scene.empty() ? info.scene_name() : options.gt_scene;
+  if (scene_path.empty()) {
+    return error(ErrorCode::kInvalidArgument,
+                 log_path + ": the log names no ground-truth scene; give one with --gt");
+  }
+  auto scene = sim::load_scene(scene_path);
+  if (!scene) return scene.status();
+  if (options.check_checksum && !info.scene_sha256().empty() &&
+      scene->checksum() != info.scene_sha256()) {
+    return error(ErrorCode::kBadInput, scene_path + ": checksum " + scene->checksum() +
+                                           " differs from the log's " + info.scene_sha256() + " (" +
+                                           log_path + " was recorded on another scene)");
+  }
+  auto pconfig = replay::logged_pipeline_config(*reader);
+  if (!pconfig) return pconfig.status();
+
+  EvaluationConfig ec;
+  ec.classes_of_interest = pconfig->classes_of_interest;
+  ec.d_bg_m = pconfig->planner.d_bg;
+  ec.d_obj_m = pconfig->planner.d_obj;
+  ec.threads = 1;  // deterministic and fair on a shared machine
+  auto evaluator = Evaluator::create(ground_truth_from_scene(*scene), ec);
+  if (!evaluator) return evaluator.status();
+  const Eigen::AlignedBox3f bounds =
+      pconfig->background.bounds.isEmpty() ? scene->bounds() : pconfig->background.bounds;
+
+  RunMetrics m;
+  m.run.scene = info.scene_name();
+  m.run.method = info.method();
+  m.run.seed = info.seed();
+  m.run.config = info.config_yaml();
+  m.run.version = info.writer_version() + " (" + info.build() + ")";
+  auto sha = file_sha256(log_path);
+  if (!sha) return sha.status();
+  m.run.log_sha256 = *sha;
+  m.run.log = log_path;
+
+  const uint64_t every_ns = uint64_t(std::llround(options.every_s * 1e9));
+  uint64_t next_ns = 0, last_ns = 0;
+  bool pending = false;  // the map changed since the last sample
+  Status failure;
+  std::optional<SnapshotMetrics> last;
+  auto sample = [&](const pipeline::Pipeline& p, uint64_t t_ns) -> bool {
+    auto s = evaluator->evaluate(reconstruction_of(p, bounds));
+    if (!s) {
+      failure = s.status();
+      return false;
+    }
+    const auto row = s->values();
+    m.series.append(double(t_ns) / 1e9, row);
+    last = *s;
+    pending = false;
+    return true;
+  };
+  const pipeline::Pipeline* final_state = nullptr;
+  std::unique_ptr<pipeline::Pipeline> keep;
+  auto r = replay::replay_log(
+      log_path, replay::ReplayOptions{},
+      [&](const pipeline::Pipeline& p, const replay::LoggedCall& call) -> bool {
+        final_state = &p;
+        last_ns = call.time_ns;
+        pending = true;
+        if (call.time_ns >= next_ns) {
+          while (next_ns <= call.time_ns) next_ns += every_ns;
+          return sample(p, call.time_ns);
+        }
+        return true;
+      },
+      [&](const pipeline::Pipeline& p) {
+        // At the end of the log: the final state.
+        if (pending && failure.is_ok()) sample(p, last_ns);
+      });
+  if (!r) return r.status();
+  if (!failure.is_ok()) return failure;
+  (void)final_state;
+  if (!last) return error(ErrorCode::kBadInput, log_path + ": the log holds no pipeline calls");
+  m.final_values = last->values();
+  return m;
+}
+
+}  // namespace semexp::metrics

@@ -1,0 +1,1 @@
+semexp_test(NAME test_replay LIBS semexp_recorder semexp_replay semexp_log)

@@ -1,0 +1,272 @@
+// Recording and replay end to end (issue: recording flights, deterministic replay): two
+// recordings with one seed are identical but for wall-clock fields, replay --verify accepts a
+// recording, one changed depth pixel makes it fail at that frame, a killed recording is
+// recovered and replayed up to the cut, and a TUM sequence imports and replays.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "foxglove/RawImage.pb.h"
+#include "log/log_reader.hpp"
+#include "log/mcap/check.hpp"
+#include "log/mcap/reader.hpp"
+#include "log/mcap/writer.hpp"
+#include "log/topics.hpp"
+#include "recorder/sim_flight.hpp"
+#include "recorder/tum_import.hpp"
+#include "replay/replayer.hpp"
+#include "semexp/pipeline_event.pb.h"
+#include "semexp/planner.pb.h"
+
+namespace semexp {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path temp_dir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path p = fs::temp_directory_path() /
+               (std::string("semexp_replay_") + info->name() + "_" + std::to_string(getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+recorder::RunConfig short_run(double seconds) {
+  auto c = recorder::parse_run_config("{}", "test");
+  EXPECT_TRUE(c.is_ok()) << c.status().message();
+  c->max_time = seconds;
+  c->seed = 7;
+  c->log.flush_interval_s = 0;  // chunks by size only: reproducible bytes
+  c->pipeline.planner.ompl_iterations = 600;
+  return *c;
+}
+
+Result<recorder::FlightResult> record(const recorder::RunConfig& c, const fs::path& out) {
+  recorder::FlightOptions o;
+  o.config = c;
+  o.output = out.string();
+  return recorder::run_sim_flight(o);
+}
+
+// Every message of a log with its wall-clock fields cleared, as (topic, log time, bytes).
+std::vector<std::tuple<std::string, uint64_t, std::string>> normalised(const fs::path& path) {
+  auto r = log::LogReader::open(path.string());
+  EXPECT_TRUE(r.is_ok()) << r.status().message();
+  std::vector<std::tuple<std::string, uint64_t, std::string>> out;
+  (void)r->read({}, [&](const mcap::MessageView& v) {
+    std::string bytes(reinterpret_cast<const char*>(v.data.data()), v.data.size());
+    if (v.channel->topic == log::kTopicPipelineEvents) {
+      auto e = r->decode<semexp::PipelineEvent>(v);
+      e->clear_stage_timings();
+      e->clear_wall_total_ns();
+      bytes = e->SerializeAsString();
+    } else if (v.channel->topic == log::kTopicPlan) {
+      auto p = r->decode<semexp::Plan>(v);
+      p->mutable_stats()->clear_stage_timings();
+      p->mutable_stats()->clear_wall_total_ns();
+      bytes = p->SerializeAsString();
+    }
+    out.emplace_back(v.channel->topic, v.log_time, std::move(bytes));
+    return true;
+  });
+  return out;
+}
+
+TEST(RecordReplay, SameSeedSameLogAndVerifiedReplay) {
+  const fs::path dir = temp_dir();
+  const auto config = short_run(4.0);
+  auto a = record(config, dir / "a.mcap");
+  ASSERT_TRUE(a.is_ok()) << a.status().message();
+  EXPECT_NE(a->end, recorder::FlightEnd::kCollision) << a->message;
+  EXPECT_NE(a->end, recorder::FlightEnd::kError) << a->message;
+  EXPECT_GE(a->progress.frames, 30u);
+  EXPECT_GE(a->progress.plans, 1u);
+  auto b = record(config, dir / "b.mcap");
+  ASSERT_TRUE(b.is_ok());
+  const auto ma = normalised(dir / "a.mcap"), mb = normalised(dir / "b.mcap");
+  ASSERT_EQ(ma.size(), mb.size());
+  for (size_t i = 0; i < ma.size(); ++i) {
+    ASSERT_EQ(ma[i], mb[i]) << "message " << i << " on " << std::get<0>(ma[i]);
+  }
+
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto r = replay::replay_log((dir / "a.mcap").string(), ro);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_FALSE(r->divergence) << r->divergence->describe();
+  EXPECT_EQ(r->frames, a->progress.frames);
+  EXPECT_EQ(r->plans, a->progress.plans);
+
+  // A different seed gives a different run.
+  auto c2 = config;
+  c2.seed = 8;
+  auto c = record(c2, dir / "c.mcap");
+  ASSERT_TRUE(c.is_ok());
+  EXPECT_NE(normalised(dir / "c.mcap"), ma);
+  fs::remove_all(dir);
+}
+
+// Copies a log message by message, letting `edit` change a message's bytes.
+void copy_log(const fs::path& in, const fs::path& out,
+              const std::function<void(const mcap::MessageView&, std::string&)>& edit) {
+  auto r = mcap::Reader::open(in.string());
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  mcap::WriterOptions wo;
+  wo.profile = r->profile();
+  auto w = mcap::Writer::open(out.string(), wo);
+  ASSERT_TRUE(w.is_ok()) << w.status().message();
+  auto metadata = r->read_metadata();
+  ASSERT_TRUE(metadata.is_ok());
+  for (const auto& md : *metadata) ASSERT_TRUE((*w)->write_metadata(md.name, md.metadata).is_ok());
+  std::map<uint16_t, uint16_t> schema_ids, channel_ids;
+  for (const auto& [id, s] : r->schemas()) {
+    schema_ids[id] = *(*w)->add_schema(s.name, s.encoding, s.data);
+  }
+  for (const auto& [id, c] : r->channels()) {
+    channel_ids[id] =
+        *(*w)->add_channel(schema_ids[c.schema_id], c.topic, c.message_encoding, c.metadata);
+  }
+  ASSERT_TRUE(r->read_messages({}, [&](const mcap::MessageView& v) {
+                 std::string bytes(reinterpret_cast<const char*>(v.data.data()), v.data.size());
+                 edit(v, bytes);
+                 return (*w)
+                     ->write_message(
+                         channel_ids[v.channel->id], v.sequence, v.log_time, v.publish_time,
+                         std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(bytes.data()),
+                                                  bytes.size()))
+                     .is_ok();
+               }).is_ok());
+  ASSERT_TRUE((*w)->close().is_ok());
+}
+
+TEST(RecordReplay, OneChangedDepthPixelFailsVerificationAtThatFrame) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(2.0), dir / "a.mcap").is_ok());
+  int depth_seen = 0;
+  uint64_t changed_time = 0;
+  copy_log(dir / "a.mcap", dir / "b.mcap", [&](const mcap::MessageView& v, std::string& bytes) {
+    if (v.channel->topic != log::kTopicCameraDepth || depth_seen++ != 5) return;
+    foxglove::RawImage img;
+    ASSERT_TRUE(img.ParseFromString(bytes));
+    std::string data = img.data();
+    const size_t px = (120 * 320 + 160) * 2;  // the centre pixel, 16-bit little endian
+    uint16_t mm = uint16_t(uint8_t(data[px]) | uint8_t(data[px + 1]) << 8);
+    mm = mm > 1000 ? uint16_t(mm - 500) : uint16_t(mm + 500);
+    data[px] = char(mm & 0xff);
+    data[px + 1] = char(mm >> 8);
+    img.set_data(data);
+    bytes = img.SerializeAsString();
+    changed_time = v.log_time;
+  });
+  ASSERT_GT(changed_time, 0u);
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto good = replay::replay_log((dir / "a.mcap").string(), ro);
+  ASSERT_TRUE(good.is_ok()) << good.status().message();
+  EXPECT_FALSE(good->divergence);
+  auto bad = replay::replay_log((dir / "b.mcap").string(), ro);
+  ASSERT_TRUE(bad.is_ok()) << bad.status().message();
+  ASSERT_TRUE(bad->divergence);
+  EXPECT_EQ(bad->divergence->time_ns, changed_time) << bad->divergence->describe();
+  EXPECT_EQ(bad->divergence->frame_index, 5u) << bad->divergence->describe();
+  EXPECT_EQ(bad->divergence->topic, log::kTopicBackgroundDelta) << bad->divergence->describe();
+  fs::remove_all(dir);
+}
+
+TEST(RecordReplay, KilledRecordingIsRecoveredAndReplayedToTheCut) {
+  const fs::path dir = temp_dir();
+  auto config = short_run(30.0);
+  config.log.flush_interval_s = 0.05;  // close chunks often so the cut keeps most of the run
+  config.log.chunk_size = 64 * 1024;
+  const fs::path path = dir / "killed.mcap";
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    (void)record(config, path);
+    _exit(0);
+  }
+  // Kill once the log has grown past a few chunks (no sleeps: poll the file size).
+  for (int i = 0; i < 2000000 && (!fs::exists(path) || fs::file_size(path) < 2'000'000); ++i) {
+    usleep(1000);
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(fs::exists(path));
+  auto report = mcap::recover(path.string(), (dir / "recovered.mcap").string(), {});
+  ASSERT_TRUE(report.is_ok()) << report.status().message();
+  EXPECT_GT(report->messages_kept, 100u);
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto r = replay::replay_log((dir / "recovered.mcap").string(), ro);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_FALSE(r->divergence) << r->divergence->describe();
+  EXPECT_GT(r->frames, 5u);
+  fs::remove_all(dir);
+}
+
+TEST(RecordReplay, TumSequenceImportsAndReplays) {
+  const fs::path dir = temp_dir();
+  const fs::path seq = dir / "seq";
+  fs::create_directories(seq / "depth");
+  fs::create_directories(seq / "rgb");
+  const fs::path src = "data/sequences/aws_house_loop100";
+  std::ofstream depth(seq / "depth.txt"), rgb(seq / "rgb.txt"), gt(seq / "groundtruth.txt");
+  depth << "# timestamp filename\n";
+  rgb << "# timestamp filename\n";
+  gt << "# timestamp tx ty tz qx qy qz qw\n";
+  std::ifstream gt_in(src / "groundtruth.txt");
+  std::string line;
+  int n = 0;
+  while (std::getline(gt_in, line) && n < 6) {
+    if (line.empty() || line[0] == '#') continue;
+    gt << line << "\n";
+    const std::string stamp = line.substr(0, line.find(' '));
+    char name[32];
+    std::snprintf(name, sizeof name, "%04d.png", n);
+    fs::copy_file(src / "depth" / name, seq / "depth" / name);
+    fs::copy_file(src / "rgb" / name, seq / "rgb" / name);
+    depth << stamp << " depth/" << name << "\n";
+    rgb << stamp << " rgb/" << name << "\n";
+    ++n;
+  }
+  depth.close();
+  rgb.close();
+  gt.close();
+  recorder::TumImportOptions o;
+  auto r = recorder::import_tum(seq.string(), (dir / "tum.mcap").string(), o);
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_EQ(r->frames, 6u);
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto rep = replay::replay_log((dir / "tum.mcap").string(), ro);
+  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+  EXPECT_FALSE(rep->divergence);
+  EXPECT_EQ(rep->frames, 6u);
+  fs::remove_all(dir);
+}
+
+TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
+  const fs::path dir = temp_dir();
+  auto c = short_run(1.0);
+  c.start_position = {100.0f, 100.0f, 1.0f};  // far outside the house: fine, but...
+  c.scene = "no/such/scene";
+  auto r = record(c, dir / "x.mcap");
+  EXPECT_FALSE(r.is_ok());
+  EXPECT_FALSE(fs::exists(dir / "x.mcap"));
+  auto bad = recorder::parse_run_config("pipeline:\n  planner:\n    alpha_ent: 0.9\n", "run.yaml");
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.status().message().find("run.yaml"), std::string::npos) << bad.status().message();
+  auto unknown = recorder::parse_run_config("max_tiem: 3\n", "run.yaml");
+  ASSERT_FALSE(unknown.is_ok());
+  EXPECT_NE(unknown.status().message().find("max_tiem"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace semexp
