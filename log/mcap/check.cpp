@@ -339,7 +339,9 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
 
   // Indexes against what they point at.
   std::set<uint64_t> indexed_chunks;
-  for (const auto& [at, ci] : chunk_indexes) {
+  for (const auto& entry : chunk_indexes) {
+    const uint64_t at = entry.first;
+    const ChunkIndex& ci = entry.second;
     auto it = chunk_at.find(ci.chunk_start_offset);
     if (it == chunk_at.end()) {
       problem(at, "chunk index points at byte " + std::to_string(ci.chunk_start_offset) +
@@ -412,7 +414,8 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
     }
   }
   if (stats) {
-    const auto& [at, s] = *stats;
+    const uint64_t at = stats->first;
+    const Statistics& s = stats->second;
     auto mismatch = [&](const char* field, uint64_t says, uint64_t has) {
       if (says != has) {
         problem(at, std::string("statistics ") + field + " " + std::to_string(says) +
