@@ -1,7 +1,6 @@
 #include "log/mcap/codec.hpp"
 
 #include <lz4frame.h>
-#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -36,20 +35,6 @@ const char* compression_name(Compression c) {
 }  // namespace semexp::mcap
 
 namespace semexp::mcap::detail {
-
-uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data) {
-  // zlib's crc32 takes a uInt length: feed large spans in pieces.
-  const uint8_t* p = data.data();
-  size_t n = data.size();
-  uLong c = crc;
-  while (n > 0) {
-    uInt step = static_cast<uInt>(std::min<size_t>(n, size_t{1} << 30));
-    c = ::crc32(c, p, step);
-    p += step;
-    n -= step;
-  }
-  return static_cast<uint32_t>(c);
-}
 
 std::string Location::at(uint64_t pos) const {
   std::string s(file);

@@ -18,8 +18,10 @@ namespace semexp::mcap::detail {
 
 static_assert(std::endian::native == std::endian::little, "MCAP encoding assumes little endian");
 
-// zlib-compatible CRC-32 (IEEE 802.3). crc32_update(0, ...) starts a new checksum.
+// zlib-compatible CRC-32 (IEEE 802.3). crc32_update(0, ...) starts a new checksum. Uses
+// PCLMULQDQ where the CPU has it; crc32_portable is the table-driven version.
 uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data);
+uint32_t crc32_portable(uint32_t crc, std::span<const uint8_t> data);
 inline uint32_t crc32(std::span<const uint8_t> data) { return crc32_update(0, data); }
 
 // Where bytes come from, for error messages: "run.mcap: byte 1234: ..." or, inside a chunk,
@@ -50,10 +52,16 @@ class Out {
     raw(d.data(), d.size());
   }
   void raw(const void* p, size_t n) {
-    if (n == 0) return;
-    size_t at = b_->size();
-    b_->resize(at + n);
-    std::memcpy(b_->data() + at, p, n);
+    // insert copies without first zero-filling (resize + memcpy would touch the bytes twice).
+    const auto* q = static_cast<const uint8_t*>(p);
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstringop-overflow"  // GCC 12 false positive on insert
+#endif
+    b_->insert(b_->end(), q, q + n);
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
   }
   void string_map(const std::map<std::string, std::string>& m);
   size_t size() const { return b_->size(); }

@@ -1,6 +1,6 @@
 # MCAP container tests: conformance corpus, round trips, damage, crash safety, interop with
 # @mcap/core (node).
-semexp_test(NAME test_log_mcap LIBS semexp_log nlohmann_json::nlohmann_json)
+semexp_test(NAME test_log_mcap LIBS semexp_log nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 # Interop with @mcap/core, a reader and writer nobody here wrote. tests/node/mcap/interop.js
 # drives mcap_interop_tool; it fails with a clear message when node or the npm packages

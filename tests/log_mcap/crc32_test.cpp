@@ -1,0 +1,48 @@
+// CRC-32 against zlib's crc32 (the reference), every length and alignment up to 300 bytes and
+// random large inputs, incremental updates included.
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <random>
+#include <vector>
+
+#include "log/mcap/codec.hpp"
+
+namespace semexp::mcap::detail {
+namespace {
+
+uint32_t zlib_crc(std::span<const uint8_t> d) {
+  return static_cast<uint32_t>(::crc32(0, d.data(), static_cast<uInt>(d.size())));
+}
+
+TEST(Crc32, MatchesZlibForEveryLengthAndAlignment) {
+  std::mt19937_64 rng(1);
+  std::vector<uint8_t> buf(400);
+  for (auto& b : buf) b = static_cast<uint8_t>(rng());
+  for (size_t off = 0; off < 16; ++off) {
+    for (size_t n = 0; n + off <= 316; ++n) {
+      std::span<const uint8_t> d(buf.data() + off, n);
+      ASSERT_EQ(crc32(d), zlib_crc(d)) << off << "+" << n;
+      ASSERT_EQ(crc32_portable(0, d), zlib_crc(d)) << off << "+" << n;
+    }
+  }
+}
+
+TEST(Crc32, MatchesZlibOnLargeInputsAndIncrementally) {
+  std::mt19937_64 rng(2);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<uint8_t> d(1 + rng() % 400'000);
+    for (auto& b : d) b = static_cast<uint8_t>(rng() % (trial % 2 ? 256 : 3));
+    const uint32_t want = zlib_crc(d);
+    EXPECT_EQ(crc32(d), want);
+    size_t cut = rng() % d.size();
+    std::span<const uint8_t> s(d);
+    EXPECT_EQ(crc32_update(crc32(s.subspan(0, cut)), s.subspan(cut)), want);
+  }
+  EXPECT_EQ(crc32({}), 0u);
+  const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  EXPECT_EQ(crc32(check), 0xCBF43926u);  // the standard check value
+}
+
+}  // namespace
+}  // namespace semexp::mcap::detail
