@@ -149,11 +149,12 @@ const VerbRegistrar kInfo{
                print_text(*summary);
              }
              // A damaged file is still described as far as it can be read, and said so.
-             for (const auto& w : summary->warnings) {
-               std::cerr << "semexp: " << log::input_error(*file, Status(ErrorCode::kBadInput, w))
-                         << "\n";
-             }
-             return summary->warnings.empty() ? kExitOk : kExitBadInput;
+             if (summary->warnings.empty()) return kExitOk;
+             std::cerr << "semexp: "
+                       << log::input_error(*file, Status(ErrorCode::kBadInput,
+                                                         log::primary_warning(summary->warnings)))
+                       << "\n";
+             return kExitBadInput;
            };
          }}};
 

@@ -22,6 +22,14 @@ std::string input_error(const std::string& file, const Status& status) {
   return file + ": " + message;
 }
 
+std::string primary_warning(const std::vector<std::string>& warnings) {
+  for (const auto& w : warnings) {
+    const size_t at = w.find(": byte ");
+    if (at != std::string::npos && w.compare(at, 9, ": byte 0:") != 0) return w;
+  }
+  return warnings.empty() ? std::string() : warnings.front();
+}
+
 Result<FileSummary> summarize(const mcap::Reader& reader, const std::string& path, bool check) {
   FileSummary s;
   s.name = reader.name();

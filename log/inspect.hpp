@@ -50,4 +50,8 @@ Result<FileSummary> summarize(const mcap::Reader& reader, const std::string& pat
 // such as a missing file).
 std::string input_error(const std::string& file, const Status& status);
 
+// The one stderr line for a file the reader could only partly read: its most specific warning
+// (one with a byte offset past the magic), else the first.
+std::string primary_warning(const std::vector<std::string>& warnings);
+
 }  // namespace semexp::log

@@ -4,7 +4,7 @@
 // fixture is what a format-1 log looks like, and every later semexp must still read it, so this
 // generator only changes if it is copied to a semexp_v<N> generator for a new major version.
 // Regenerate the committed file (only when asked) with
-//   SEMEXP_REGENERATE_FIXTURES=1 build/tests/log/test_log --gtest_filter='FixtureV1.*'
+//   SEMEXP_REGENERATE_FIXTURES=1 build/tests/log/test_log --gtest_filter='LogFixtureV1.*'
 
 #include <memory>
 #include <string>

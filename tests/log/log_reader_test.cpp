@@ -54,9 +54,11 @@ TEST(LogReader, RefusesANewerMajorVersionSayingSo) {
   auto r = LogReader::open(path);
   ASSERT_FALSE(r.is_ok());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
+  // The reader names the file as it was given.
   EXPECT_EQ(r.status().message(),
-            "run.mcap: log format semexp/2 is newer than this semexp reads (up to semexp/1); "
-            "upgrade semexp");
+            path +
+                ": log format semexp/2 is newer than this semexp reads (up to semexp/1); "
+                "upgrade semexp");
 }
 
 TEST(LogReader, ReadsOlderVersionsAndRefusesOtherProfiles) {
@@ -125,7 +127,7 @@ std::unique_ptr<pb::Message> decode_generated(const mcap::MessageView& v) {
   return m;
 }
 
-TEST(FixtureV1, CommittedFileDecodesToTheExpectedValues) {
+TEST(LogFixtureV1, CommittedFileDecodesToTheExpectedValues) {
   auto reader = LogReader::open(testing::kFixtureV1Path);
   ASSERT_TRUE(reader.is_ok()) << reader.status().message();
   EXPECT_EQ(reader->profile(), "semexp/1");
@@ -190,7 +192,7 @@ TEST(FixtureV1, CommittedFileDecodesToTheExpectedValues) {
   EXPECT_EQ(counts, expected_counts);
 }
 
-TEST(FixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
+TEST(LogFixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
   const auto expected = testing::fixture_v1_messages();
   const auto compare = [&](const std::string& path) {
     auto reader = LogReader::open(path);
@@ -224,7 +226,7 @@ TEST(FixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
 
 // Every field of every schema stored in the v1 fixture still exists in today's schema with the
 // same number, type and label (today's may add fields): old logs keep their meaning.
-TEST(FixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
+TEST(LogFixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
   auto reader = mcap::Reader::open(testing::kFixtureV1Path);
   ASSERT_TRUE(reader.is_ok());
   ASSERT_GE(reader->schemas().size(), 12u);

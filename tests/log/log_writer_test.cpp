@@ -81,7 +81,7 @@ TEST_P(LogRoundTrip, EveryMessageTypeComesBackEqual) {
     EXPECT_EQ(v.schema->encoding, "protobuf");
     EXPECT_EQ(v.channel->message_encoding, "protobuf");
     auto decoded = decode_generated(v);
-    EXPECT_NE(decoded, nullptr);
+    EXPECT_TRUE(decoded != nullptr);
     if (decoded) {
       EXPECT_TRUE(pb::util::MessageDifferencer::Equals(*decoded, *expected.message))
           << expected.topic << "\n"

@@ -40,7 +40,7 @@ std::string varints(const std::vector<uint64_t>& runs) {
   return out;
 }
 
-TEST(MaskRle, HandWorkedExample) {
+TEST(LogMaskRle, HandWorkedExample) {
   // 4 x 2: . # # .
   //        . . . #
   const std::vector<uint8_t> mask = {0, 1, 1, 0, 0, 0, 0, 1};
@@ -51,7 +51,7 @@ TEST(MaskRle, HandWorkedExample) {
   EXPECT_EQ(*back, mask);
 }
 
-TEST(MaskRle, StartsWithEmptyBackgroundRunWhenFirstPixelIsForeground) {
+TEST(LogMaskRle, StartsWithEmptyBackgroundRunWhenFirstPixelIsForeground) {
   const std::vector<uint8_t> mask = {255, 255, 0};
   EXPECT_EQ(encode_mask_rle(mask.data(), 3, 1), std::string("\x00\x02\x01", 3));
   const std::vector<uint8_t> empty(12, 0);
@@ -62,7 +62,7 @@ TEST(MaskRle, StartsWithEmptyBackgroundRunWhenFirstPixelIsForeground) {
   EXPECT_TRUE(none->empty());
 }
 
-TEST(MaskRle, LongRunsUseMultiByteVarints) {
+TEST(LogMaskRle, LongRunsUseMultiByteVarints) {
   const int w = 320, h = 240;
   std::vector<uint8_t> mask(w * h, 0);
   for (int i = 200; i < 200 + 70000; ++i) mask[i] = 1;
@@ -73,7 +73,7 @@ TEST(MaskRle, LongRunsUseMultiByteVarints) {
   EXPECT_EQ(*back, mask);
 }
 
-TEST(MaskRle, SeededRandomMasksRoundTripAndMatchReference) {
+TEST(LogMaskRle, SeededRandomMasksRoundTripAndMatchReference) {
   std::mt19937_64 rng(20230529);
   for (int trial = 0; trial < 300; ++trial) {
     const int w = static_cast<int>(rng() % 64);
@@ -98,7 +98,7 @@ TEST(MaskRle, SeededRandomMasksRoundTripAndMatchReference) {
   }
 }
 
-TEST(MaskRle, RejectsRunsThatDoNotAddUp) {
+TEST(LogMaskRle, RejectsRunsThatDoNotAddUp) {
   auto short_runs = decode_mask_rle(varints({3, 4}), 4, 2);
   ASSERT_FALSE(short_runs.is_ok());
   EXPECT_EQ(short_runs.status().code(), ErrorCode::kBadInput);
@@ -115,7 +115,7 @@ TEST(MaskRle, RejectsRunsThatDoNotAddUp) {
   EXPECT_FALSE(decode_mask_rle("", 4, 2).is_ok());
 }
 
-TEST(MaskRle, RejectsMalformedVarintsAndEmptyInteriorRuns) {
+TEST(LogMaskRle, RejectsMalformedVarintsAndEmptyInteriorRuns) {
   EXPECT_FALSE(decode_mask_rle(std::string("\x02\x80", 2), 2, 2).is_ok());  // truncated
   const std::string eleven(11, '\xff');
   EXPECT_FALSE(decode_mask_rle(eleven, 8, 8).is_ok());  // longer than 10 bytes
@@ -128,14 +128,14 @@ TEST(MaskRle, RejectsMalformedVarintsAndEmptyInteriorRuns) {
   EXPECT_TRUE(decode_mask_rle(varints({0, 4}), 2, 2).is_ok());  // leading empty run is fine
 }
 
-TEST(MaskRle, RejectsBadSizesWithoutAllocating) {
+TEST(LogMaskRle, RejectsBadSizesWithoutAllocating) {
   EXPECT_EQ(decode_mask_rle("\x01", -1, 1).status().code(), ErrorCode::kInvalidArgument);
   auto huge = decode_mask_rle(varints({uint64_t{1} << 60}), 1 << 30, 1 << 30);
   ASSERT_FALSE(huge.is_ok());
   EXPECT_NE(huge.status().message().find("exceeds"), std::string::npos);
 }
 
-TEST(MaskRle, StatsGiveAreaAndBox) {
+TEST(LogMaskRle, StatsGiveAreaAndBox) {
   const std::vector<uint8_t> mask = {0, 0, 0, 0,  //
                                      0, 1, 0, 0,  //
                                      0, 1, 1, 0};

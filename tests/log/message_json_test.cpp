@@ -15,7 +15,7 @@ std::span<const uint8_t> as_bytes(const std::string& s) {
   return {reinterpret_cast<const uint8_t*>(s.data()), s.size()};
 }
 
-TEST(Base64, MatchesRfc4648Vectors) {
+TEST(LogBase64, MatchesRfc4648Vectors) {
   auto b = [](std::string s) {
     return base64_encode({reinterpret_cast<const uint8_t*>(s.data()), s.size()});
   };
@@ -28,7 +28,7 @@ TEST(Base64, MatchesRfc4648Vectors) {
   EXPECT_EQ(b("foobar"), "Zm9vYmFy");
 }
 
-TEST(MessageJson, DecodesProtobufWithTheStoredSchema) {
+TEST(LogMessageJson, DecodesProtobufWithTheStoredSchema) {
   semexp::Plan plan;
   plan.set_planning_iteration(7);
   plan.set_map_version(12345678901234ull);
@@ -59,7 +59,7 @@ TEST(MessageJson, DecodesProtobufWithTheStoredSchema) {
   EXPECT_EQ(nlohmann::json::parse(*decoder.to_json(m))["status"], "no_path");
 }
 
-TEST(MessageJson, BytesAreBase64AndEnumsNames) {
+TEST(LogMessageJson, BytesAreBase64AndEnumsNames) {
   const std::vector<uint8_t> px = {'f', 'o', 'o'};
   const auto image = make_raw_image(5, "camera", 1, 1, "rgb8", 3, px);
   const std::string set = file_descriptor_set(*foxglove::RawImage::descriptor());
@@ -83,7 +83,7 @@ TEST(MessageJson, BytesAreBase64AndEnumsNames) {
   EXPECT_EQ(nlohmann::json::parse(*ctext)["source"], "SOURCE_FRONTIER");
 }
 
-TEST(MessageJson, PassesJsonThroughAndShowsOtherEncodingsAsBytes) {
+TEST(LogMessageJson, PassesJsonThroughAndShowsOtherEncodingsAsBytes) {
   MessageJsonDecoder decoder;
   const std::string json = "{ \"a\" : [1, 2, {\"b\": null}] }";
   auto text = decoder.to_json(EncodedMessage{0, "", "", {}, "json", as_bytes(json)});
@@ -100,7 +100,7 @@ TEST(MessageJson, PassesJsonThroughAndShowsOtherEncodingsAsBytes) {
   EXPECT_EQ(j["base64"], "AQID");
 }
 
-TEST(MessageJson, ReportsUndecodableProtobuf) {
+TEST(LogMessageJson, ReportsUndecodableProtobuf) {
   MessageJsonDecoder decoder;
   const std::string data = "\x0a\x05hi";  // truncated length-delimited field
   EXPECT_FALSE(decoder.to_json(EncodedMessage{0, "", "", {}, "protobuf", as_bytes(data)}).is_ok());

@@ -29,7 +29,7 @@ std::vector<std::string> file_names(const std::string& set_bytes) {
   return names;
 }
 
-TEST(FileDescriptorSet, HoldsTheFileAndAllImportsDependenciesFirst) {
+TEST(LogFileDescriptorSet, HoldsTheFileAndAllImportsDependenciesFirst) {
   const auto names = file_names(file_descriptor_set(*foxglove::SceneUpdate::descriptor()));
   // SceneUpdate imports SceneEntity (which imports nine primitives, KeyValuePair, Duration,
   // Timestamp), SceneEntityDeletion; primitives import Pose, Color, Vector3, Point3, Quaternion.
@@ -55,7 +55,7 @@ TEST(FileDescriptorSet, HoldsTheFileAndAllImportsDependenciesFirst) {
   }
 }
 
-TEST(FileDescriptorSet, IsDeterministic) {
+TEST(LogFileDescriptorSet, IsDeterministic) {
   EXPECT_EQ(file_descriptor_set(*semexp::Segmentation::descriptor()),
             file_descriptor_set(*semexp::Segmentation::descriptor()));
   const auto names = file_names(file_descriptor_set(*semexp::Segmentation::descriptor()));
@@ -64,7 +64,7 @@ TEST(FileDescriptorSet, IsDeterministic) {
                                       "semexp/segmentation.proto"}));
 }
 
-TEST(DynamicSchema, DecodesWhatTheGeneratedClassEncodes) {
+TEST(LogDynamicSchema, DecodesWhatTheGeneratedClassEncodes) {
   const std::vector<uint8_t> pixels = {1, 2, 3, 4, 5, 6};
   const foxglove::RawImage image =
       make_raw_image(1234567890123ull, "camera", 2, 1, "rgb8", 6, pixels);
@@ -83,7 +83,7 @@ TEST(DynamicSchema, DecodesWhatTheGeneratedClassEncodes) {
   EXPECT_TRUE(pb::util::MessageDifferencer::Equals(back, image));
 }
 
-TEST(DynamicSchema, FillsInMissingWellKnownImports) {
+TEST(LogDynamicSchema, FillsInMissingWellKnownImports) {
   pb::FileDescriptorSet set;
   ASSERT_TRUE(set.ParseFromString(file_descriptor_set(*foxglove::RawImage::descriptor())));
   pb::FileDescriptorSet without_timestamp;
@@ -96,7 +96,7 @@ TEST(DynamicSchema, FillsInMissingWellKnownImports) {
   ASSERT_TRUE(schema.is_ok()) << schema.status().message();
 }
 
-TEST(DynamicSchema, RejectsBadSets) {
+TEST(LogDynamicSchema, RejectsBadSets) {
   const std::string set = file_descriptor_set(*foxglove::RawImage::descriptor());
   auto wrong_name = DynamicSchema::build("foxglove.NoSuchThing", as_bytes(set));
   ASSERT_FALSE(wrong_name.is_ok());
@@ -126,7 +126,7 @@ TEST(DynamicSchema, RejectsBadSets) {
       DynamicSchema::build("foxglove.SceneUpdate", as_bytes(twice.SerializeAsString())).is_ok());
 }
 
-TEST(DynamicSchema, RejectsBytesThatAreNotTheType) {
+TEST(LogDynamicSchema, RejectsBytesThatAreNotTheType) {
   const std::string set = file_descriptor_set(*foxglove::RawImage::descriptor());
   auto schema = DynamicSchema::build("foxglove.RawImage", as_bytes(set));
   ASSERT_TRUE(schema.is_ok());

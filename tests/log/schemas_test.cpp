@@ -41,7 +41,7 @@ std::string signature(const pb::Descriptor& d) {
   return out;
 }
 
-TEST(FoxgloveSchemas, MatchThePublishedDefinitions) {
+TEST(LogFoxgloveSchemas, MatchThePublishedDefinitions) {
   const std::map<std::string, std::string> expected = {
       {"foxglove.RawImage",
        "timestamp:1:google.protobuf.Timestamp frame_id:7:string width:2:fixed32 "
