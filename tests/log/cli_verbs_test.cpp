@@ -174,7 +174,7 @@ TEST(LogCliCat, OneJsonLinePerMessageWithFilters) {
   }
 
   const CliRun some = semexp({"cat", kFixtureV1Path, "--topic", "/planner/plan", "--topic", "/tf",
-                           "--start", "1050000000", "--end", "1200000001"});
+                              "--start", "1050000000", "--end", "1200000001"});
   ASSERT_EQ(some.code, 0) << some.err;
   const auto filtered = some.out_lines();
   ASSERT_EQ(filtered.size(), 3u);

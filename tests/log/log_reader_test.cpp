@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 
 #include "foxglove/RawImage.pb.h"
@@ -231,12 +232,9 @@ TEST(LogFixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
   ASSERT_TRUE(reader.is_ok());
   ASSERT_GE(reader->schemas().size(), 12u);
   int fields = 0;
-  for (const auto& [id, schema] : reader->schemas()) {
-    pb::FileDescriptorSet set;
-    ASSERT_TRUE(set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size())));
-    for (const auto& file : set.file()) {
-      for (const auto& message : file.message_type()) {
-        const std::string name = file.package() + "." + message.name();
+  // Top-level and nested message types alike.
+  std::function<void(const pb::DescriptorProto&, const std::string&)> check =
+      [&](const pb::DescriptorProto& message, const std::string& name) {
         const pb::Descriptor* today =
             pb::DescriptorPool::generated_pool()->FindMessageTypeByName(name);
         ASSERT_NE(today, nullptr) << name;
@@ -250,6 +248,14 @@ TEST(LogFixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
               << name << "." << f.name();
           ++fields;
         }
+        for (const auto& nested : message.nested_type()) check(nested, name + "." + nested.name());
+      };
+  for (const auto& [id, schema] : reader->schemas()) {
+    pb::FileDescriptorSet set;
+    ASSERT_TRUE(set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size())));
+    for (const auto& file : set.file()) {
+      for (const auto& message : file.message_type()) {
+        check(message, file.package() + "." + message.name());
       }
     }
   }
