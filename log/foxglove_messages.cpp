@@ -1,5 +1,7 @@
 #include "log/foxglove_messages.hpp"
 
+#include <cmath>
+
 namespace semexp::log {
 namespace {
 
@@ -50,6 +52,73 @@ foxglove::RawImage make_raw_image(uint64_t time_ns, std::string_view frame_id, u
   image.set_step(step);
   image.set_data(data.data(), data.size());
   return image;
+}
+
+foxglove::RawImage make_depth_image_mm(uint64_t time_ns, std::string_view frame_id, uint32_t width,
+                                       uint32_t height, const float* depth_m) {
+  const size_t n = static_cast<size_t>(width) * height;
+  std::string data(2 * n, '\0');
+  for (size_t i = 0; i < n; ++i) {
+    const float d = depth_m[i];
+    uint32_t mm = 0;
+    if (std::isfinite(d) && d > 0) {
+      const double v = std::round(static_cast<double>(d) * 1000.0);
+      mm = v >= 65535.0 ? 65535u : static_cast<uint32_t>(v);
+    }
+    data[2 * i] = static_cast<char>(mm & 0xFF);
+    data[2 * i + 1] = static_cast<char>(mm >> 8);
+  }
+  foxglove::RawImage image;
+  set_timestamp(*image.mutable_timestamp(), time_ns);
+  image.set_frame_id(std::string(frame_id));
+  image.set_width(width);
+  image.set_height(height);
+  image.set_encoding("16UC1");
+  image.set_step(2 * width);
+  image.set_data(std::move(data));
+  return image;
+}
+
+Status validate_raw_image(const foxglove::RawImage& image, std::string_view encoding) {
+  const std::string where = "image " + image.frame_id() + " at " +
+                            std::to_string(timestamp_ns(image.timestamp())) + " ns: ";
+  if (image.encoding() != encoding) {
+    return error(ErrorCode::kBadInput,
+                 where + "encoding '" + image.encoding() + "', expected " + std::string(encoding));
+  }
+  uint64_t bpp = 0;
+  if (encoding == "rgb8" || encoding == "bgr8") bpp = 3;
+  if (encoding == "16UC1" || encoding == "mono16") bpp = 2;
+  if (encoding == "mono8" || encoding == "8UC1") bpp = 1;
+  if (encoding == "32FC1" || encoding == "rgba8") bpp = 4;
+  if (bpp == 0) return error(ErrorCode::kInvalidArgument, where + "unknown encoding");
+  if (image.width() == 0 || image.height() == 0) {
+    return error(ErrorCode::kBadInput, where + "empty image");
+  }
+  if (uint64_t{image.step()} < bpp * image.width()) {
+    return error(ErrorCode::kBadInput,
+                 where + "step " + std::to_string(image.step()) + " shorter than a row");
+  }
+  if (uint64_t{image.step()} * image.height() != image.data().size()) {
+    return error(ErrorCode::kBadInput, where + std::to_string(image.data().size()) +
+                                           " data bytes, step * height = " +
+                                           std::to_string(uint64_t{image.step()} * image.height()));
+  }
+  return Status::ok();
+}
+
+Result<std::vector<float>> depth_from_image_mm(const foxglove::RawImage& image) {
+  if (Status s = validate_raw_image(image, "16UC1"); !s) return s;
+  std::vector<float> depth(static_cast<size_t>(image.width()) * image.height());
+  const auto* data = reinterpret_cast<const uint8_t*>(image.data().data());
+  for (uint32_t y = 0; y < image.height(); ++y) {
+    const uint8_t* row = data + static_cast<size_t>(y) * image.step();
+    for (uint32_t x = 0; x < image.width(); ++x) {
+      const uint32_t mm = row[2 * x] | (uint32_t{row[2 * x + 1]} << 8);
+      depth[static_cast<size_t>(y) * image.width() + x] = static_cast<float>(mm) * 0.001f;
+    }
+  }
+  return depth;
 }
 
 foxglove::CameraCalibration make_pinhole_calibration(uint64_t time_ns, std::string_view frame_id,

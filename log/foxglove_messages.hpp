@@ -8,6 +8,9 @@
 #include <string>
 #include <string_view>
 
+#include <vector>
+
+#include "common/result.hpp"
 #include "foxglove/CameraCalibration.pb.h"
 #include "foxglove/FrameTransform.pb.h"
 #include "foxglove/PoseInFrame.pb.h"
@@ -34,6 +37,20 @@ uint64_t timestamp_ns(const google::protobuf::Timestamp& t);  // negative times 
 foxglove::RawImage make_raw_image(uint64_t time_ns, std::string_view frame_id, uint32_t width,
                                   uint32_t height, std::string_view encoding, uint32_t step,
                                   std::span<const uint8_t> data);
+
+// A depth image as semexp logs it: "16UC1", millimetres, little endian, 0 = no measurement.
+// Depths (metres, row-major) that are not finite or not positive become 0; depths are rounded
+// to the nearest millimetre and clamped to 65535 mm.
+foxglove::RawImage make_depth_image_mm(uint64_t time_ns, std::string_view frame_id, uint32_t width,
+                                       uint32_t height, const float* depth_m);
+
+// Checks an image read from a log (untrusted): the encoding is `encoding`, the sizes are
+// positive and step * height == data size with step >= width * bytes_per_pixel. kBadInput
+// otherwise. bytes_per_pixel: rgb8 3, 16UC1 2, mono8 1, 32FC1 4.
+Status validate_raw_image(const foxglove::RawImage& image, std::string_view encoding);
+
+// The depths of a validated "16UC1" image in metres (0 where there is no measurement).
+Result<std::vector<float>> depth_from_image_mm(const foxglove::RawImage& image);
 
 // An undistorted pinhole camera: K, R = identity, P = [K | 0], distortion "plumb_bob" with
 // zero coefficients.

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace semexp::log {
 namespace {
@@ -75,6 +76,42 @@ TEST(LogFoxgloveMessages, PoseAndTransform) {
   EXPECT_EQ(t.child_frame_id(), "mav");
   EXPECT_EQ(t.translation().y(), 2.0);
   EXPECT_EQ(t.rotation().w(), h);
+}
+
+}  // namespace
+}  // namespace semexp::log
+
+namespace semexp::log {
+namespace {
+
+TEST(LogFoxgloveMessages, DepthImagesAreMillimetresAndValidated) {
+  const float nan = std::nanf("");
+  const std::vector<float> d = {0.0f, 1.2345f, -1.0f, nan, 70.0f, 0.0004f};
+  const auto image = make_depth_image_mm(9, "camera", 3, 2, d.data());
+  EXPECT_EQ(image.encoding(), "16UC1");
+  EXPECT_EQ(image.step(), 6u);
+  ASSERT_EQ(image.data().size(), 12u);
+  EXPECT_EQ(static_cast<uint8_t>(image.data()[2]), 1235 & 0xFF);  // little endian
+  EXPECT_EQ(static_cast<uint8_t>(image.data()[3]), 1235 >> 8);
+  auto back = depth_from_image_mm(image);
+  ASSERT_TRUE(back.is_ok()) << back.status().message();
+  const std::vector<float> expected = {0.0f, 1.235f, 0.0f, 0.0f, 65.535f, 0.0f};
+  ASSERT_EQ(back->size(), expected.size());
+  for (size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR((*back)[i], expected[i], 1e-6) << i;
+
+  auto bad = image;
+  bad.set_step(5);
+  EXPECT_FALSE(validate_raw_image(bad, "16UC1"));
+  bad = image;
+  bad.mutable_data()->pop_back();
+  EXPECT_FALSE(depth_from_image_mm(bad).is_ok());
+  EXPECT_FALSE(validate_raw_image(image, "rgb8"));
+  bad = image;
+  bad.set_height(0);
+  EXPECT_FALSE(validate_raw_image(bad, "16UC1"));
+  // A padded row is fine.
+  auto padded = make_raw_image(1, "camera", 2, 1, "rgb8", 8, std::vector<uint8_t>(8, 7));
+  EXPECT_TRUE(validate_raw_image(padded, "rgb8"));
 }
 
 }  // namespace
