@@ -35,3 +35,9 @@ target_include_directories(semexp_log PUBLIC ${semexp_log_proto_out})
 target_link_libraries(semexp_log PUBLIC protobuf::libprotobuf PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(semexp_log PRIVATE SEMEXP_LOG_WRITER_VERSION="${PROJECT_VERSION}"
   SEMEXP_LOG_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
+# The fuzz build instruments the library itself, so libFuzzer sees coverage inside the readers
+# and the sanitizers check them (fuzz/ links the fuzzer runtime).
+if(SEMEXP_FUZZ)
+  target_compile_options(semexp_log PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+endif()
