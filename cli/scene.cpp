@@ -15,10 +15,20 @@ namespace {
 struct SceneInfoOptions {
   std::string path;
   bool json = false;
+  std::vector<std::string> class_patterns;
 };
 
 int scene_info(const SceneInfoOptions& o) {
-  auto scene = sim::load_scene(o.path);
+  sim::LoadOptions lo;
+  for (const auto& item : o.class_patterns) {
+    auto pattern = sim::parse_name_pattern(item);
+    if (!pattern) {
+      std::cerr << "semexp scene info: --class-pattern: " << pattern.status().message() << "\n";
+      return kExitBadInput;
+    }
+    lo.name_patterns.push_back(*pattern);
+  }
+  auto scene = sim::load_scene(o.path, lo);
   if (!scene) {
     std::cerr << "semexp scene info: " << scene.status().message() << "\n";
     return kExitBadInput;
@@ -66,6 +76,9 @@ const VerbRegistrar kSceneVerb{Verb{
       CLI::App* info = sub.add_subcommand("info", "Bounds, triangle count, instances per class");
       info->add_option("SCENE", opts->path, "Scene folder or file")->required();
       info->add_flag("--json", opts->json, "Print JSON");
+      info->add_option("--class-pattern", opts->class_patterns,
+                       "glTF/GLB/OBJ: PATTERN=CLASS, node names containing PATTERN get CLASS "
+                       "(repeatable, first match wins; replaces the default table)");
       return [opts, info]() { return info->parsed() ? scene_info(*opts) : kExitBadInput; };
     }}};
 

@@ -26,6 +26,7 @@ struct SimRenderOptions {
   std::vector<std::string> invalid_classes;
   std::vector<std::string> invalid_names;
   float dropout = 0.0f;
+  std::vector<std::string> class_patterns;
 };
 
 // "x,y,z,yaw" (metres, radians) -> four finite numbers.
@@ -52,7 +53,16 @@ int sim_render(const SimRenderOptions& o) {
               << "'\n";
     return kExitBadInput;
   }
-  auto scene = sim::load_scene(o.scene);
+  sim::LoadOptions lo;
+  for (const auto& item : o.class_patterns) {
+    auto pattern = sim::parse_name_pattern(item);
+    if (!pattern) {
+      std::cerr << "semexp sim render: --class-pattern: " << pattern.status().message() << "\n";
+      return kExitBadInput;
+    }
+    lo.name_patterns.push_back(*pattern);
+  }
+  auto scene = sim::load_scene(o.scene, lo);
   if (!scene) {
     std::cerr << "semexp sim render: " << scene.status().message() << "\n";
     return kExitBadInput;
@@ -112,6 +122,8 @@ const VerbRegistrar kSimVerb{Verb{
                          "Instance name part whose faces give invalid depth (repeatable)");
       render->add_option("--dropout", o->dropout, "Random depth dropout probability")
           ->check(CLI::Range(0.0f, 1.0f));
+      render->add_option("--class-pattern", o->class_patterns,
+                         "glTF/GLB/OBJ: PATTERN=CLASS for node names (repeatable)");
       return [o, render]() { return render->parsed() ? sim_render(*o) : kExitBadInput; };
     }}};
 

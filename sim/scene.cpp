@@ -133,6 +133,14 @@ const std::vector<std::pair<std::string, std::string>>& default_name_patterns() 
   return kPatterns;
 }
 
+Result<std::pair<std::string, std::string>> parse_name_pattern(const std::string& text) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size()) {
+    return Status(ErrorCode::kInvalidArgument, "want PATTERN=CLASS, got '" + text + "'");
+  }
+  return std::pair<std::string, std::string>(text.substr(0, eq), text.substr(eq + 1));
+}
+
 std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene) {
   std::map<std::string, uint32_t> counts;
   for (const auto& i : scene.instances()) ++counts[i.class_name];

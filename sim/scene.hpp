@@ -109,6 +109,9 @@ Result<Scene> load_matterport_scene(const std::string& ply_path, const std::stri
                                     const LoadOptions& options = {});
 Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& options = {});
 
+// Parses "PATTERN=CLASS" (a command-line name pattern) into a LoadOptions::name_patterns item.
+Result<std::pair<std::string, std::string>> parse_name_pattern(const std::string& text);
+
 // Instances per class, sorted by class name.
 std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene);
 

@@ -105,5 +105,15 @@ TEST(Scene, CreateValidates) {
   }
 }
 
+TEST(Scene, ParseNamePattern) {
+  auto p = parse_name_pattern("book=cabinet");
+  ASSERT_TRUE(p.is_ok());
+  EXPECT_EQ(p->first, "book");
+  EXPECT_EQ(p->second, "cabinet");
+  EXPECT_FALSE(parse_name_pattern("book").is_ok());
+  EXPECT_FALSE(parse_name_pattern("=cabinet").is_ok());
+  EXPECT_FALSE(parse_name_pattern("book=").is_ok());
+}
+
 }  // namespace
 }  // namespace semexp::sim
