@@ -48,9 +48,10 @@ void put_varint(std::vector<uint8_t>& out, uint64_t v) {
   out.push_back(uint8_t(v));
 }
 
-DeltaWriter::DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size)
-    : kind_(kind), sequence_(sequence), value_size_(value_size) {
-  assert(value_size > 0 && value_size <= kMaxValueSize);
+DeltaWriter::DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size,
+                         uint32_t group_shift)
+    : kind_(kind), sequence_(sequence), value_size_(value_size), group_shift_(group_shift) {
+  assert(value_size > 0 && value_size <= kMaxValueSize && group_shift < 64);
 }
 
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
@@ -70,11 +71,33 @@ std::vector<uint8_t> DeltaWriter::finish() {
   put_varint(out, kind_);
   put_varint(out, sequence_);
   put_varint(out, value_size_);
+  put_varint(out, group_shift_);
   put_varint(out, n);
-  uint64_t prev = 0;
+  const uint64_t low_mask = group_shift_ == 0 ? 0 : (~0ull >> (64 - group_shift_));
+  // Groups: (gap of the high part, entry count).
+  std::vector<std::pair<uint64_t, uint64_t>> groups;
   for (uint64_t k : keys_) {
-    put_varint(out, k - prev);
-    prev = k;
+    const uint64_t hi = group_shift_ == 0 ? k : k >> group_shift_;
+    if (groups.empty() || groups.back().first != hi)
+      groups.emplace_back(hi, 1);
+    else
+      ++groups.back().second;
+  }
+  put_varint(out, groups.size());
+  uint64_t prev_hi = 0;
+  for (const auto& [hi, cnt] : groups) {
+    put_varint(out, hi - prev_hi);
+    put_varint(out, cnt);
+    prev_hi = hi;
+  }
+  size_t at = 0;
+  for (const auto& [hi, cnt] : groups) {
+    uint64_t prev_lo = 0;
+    for (uint64_t j = 0; j < cnt; ++j, ++at) {
+      const uint64_t lo = keys_[at] & low_mask;
+      put_varint(out, j == 0 ? lo : lo - prev_lo);
+      prev_lo = lo;
+    }
   }
   const size_t base = out.size();
   out.resize(base + n * value_size_);
@@ -96,31 +119,61 @@ Result<DecodedDelta> decode_delta(std::span<const uint8_t> payload) {
                                               std::to_string(payload[4]) + " (this build reads 1)");
   Reader r{payload, 5};
   DecodedDelta d;
-  uint64_t kind, seq, vsize, count;
+  uint64_t kind, seq, vsize, shift, count, n_groups;
   if (!r.varint(kind) || kind > 0xffffffffu) return corrupt(r.pos, "bad kind");
   if (!r.varint(seq)) return corrupt(r.pos, "bad sequence");
   if (!r.varint(vsize) || vsize == 0 || vsize > kMaxValueSize)
     return corrupt(r.pos, "bad value size");
+  if (!r.varint(shift) || shift > 63) return corrupt(r.pos, "bad group shift");
   if (!r.varint(count)) return corrupt(r.pos, "bad entry count");
   // Each entry needs at least one key byte and value_size value bytes.
-  const size_t left = payload.size() - r.pos;
+  size_t left = payload.size() - r.pos;
   if (count > left / (1 + vsize))
     return corrupt(r.pos, "entry count " + std::to_string(count) + " exceeds the " +
                               std::to_string(left) + " bytes left");
+  if (!r.varint(n_groups) || n_groups > count) return corrupt(r.pos, "bad group count");
+  left = payload.size() - r.pos;
+  if (n_groups > left / 2) return corrupt(r.pos, "group count exceeds the bytes left");
   d.kind = uint32_t(kind);
   d.sequence = seq;
   d.value_size = uint32_t(vsize);
-  d.keys.resize(count);
-  uint64_t key = 0;
-  for (uint64_t i = 0; i < count; ++i) {
-    uint64_t gap;
+  d.group_shift = uint32_t(shift);
+  std::vector<std::pair<uint64_t, uint64_t>> groups(n_groups);
+  uint64_t hi = 0, total = 0;
+  for (uint64_t g = 0; g < n_groups; ++g) {
+    uint64_t gap, cnt;
     const size_t at = r.pos;
-    if (!r.varint(gap)) return corrupt(at, "truncated key gap of entry " + std::to_string(i));
-    if (i > 0 && gap == 0)
-      return corrupt(at, "keys not strictly increasing at entry " + std::to_string(i));
-    if (key + gap < key) return corrupt(at, "key overflow at entry " + std::to_string(i));
-    key += gap;
-    d.keys[i] = key;
+    if (!r.varint(gap) || !r.varint(cnt))
+      return corrupt(at, "truncated group " + std::to_string(g));
+    if ((g > 0 && gap == 0) || hi + gap < hi)
+      return corrupt(at, "groups not strictly increasing at group " + std::to_string(g));
+    if (cnt == 0 || cnt > count - total)
+      return corrupt(at, "bad entry count of group " + std::to_string(g));
+    hi += gap;
+    if (shift > 0 && (hi >> (64 - shift)) != 0)
+      return corrupt(at, "group key overflow at group " + std::to_string(g));
+    total += cnt;
+    groups[g] = {hi, cnt};
+  }
+  if (total != count)
+    return corrupt(r.pos, "groups hold " + std::to_string(total) + " entries, header says " +
+                              std::to_string(count));
+  const uint64_t low_limit = shift == 0 ? 1 : (1ull << shift);
+  d.keys.resize(count);
+  size_t i = 0;
+  for (const auto& [ghi, cnt] : groups) {
+    uint64_t lo = 0;
+    for (uint64_t j = 0; j < cnt; ++j, ++i) {
+      uint64_t v;
+      const size_t at = r.pos;
+      if (!r.varint(v)) return corrupt(at, "truncated key of entry " + std::to_string(i));
+      if (j > 0 && v == 0)
+        return corrupt(at, "keys not strictly increasing at entry " + std::to_string(i));
+      if (lo + v < lo || lo + v >= low_limit)
+        return corrupt(at, "key out of its group at entry " + std::to_string(i));
+      lo += v;
+      d.keys[i] = shift == 0 ? ghi : (ghi << shift | lo);
+    }
   }
   const size_t need = size_t(count) * size_t(vsize);
   if (payload.size() - r.pos != need)

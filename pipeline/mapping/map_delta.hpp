@@ -6,9 +6,15 @@
 // the same bytes on every build. Used by the background occupancy map; the object maps may use
 // it with their own `kind` and value layout.
 //
+// Keys are grouped by their high bits (key >> group_shift: e.g. a block, with the low bits
+// naming a cell inside it): one (group gap, entries) pair per group, then the low parts as gaps
+// within their group, so block and cell numbers land in separate, regular streams.
+//
 // Payload layout (all integers LEB128 varints unless stated):
-//   "SXMD" magic (4 bytes), format version (1 byte = 1), kind, sequence, value_size, count,
-//   count key gaps (the first gap is the first key), count * value_size value bytes (planes).
+//   "SXMD" magic (4 bytes), format version (1 byte = 1), kind, sequence, value_size,
+//   group_shift, count, groups, per group (high-part gap, entry count), per entry the low part
+//   (first of a group: absolute; then gap to the previous), count * value_size value bytes as
+//   planes.
 
 #include <cstdint>
 #include <span>
@@ -27,7 +33,8 @@ void put_varint(std::vector<uint8_t>& out, uint64_t v);
 // Collects entries and writes the payload. Not thread safe.
 class DeltaWriter {
  public:
-  DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size);
+  // group_shift in [0, 63]: keys sharing key >> group_shift form a group.
+  DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size, uint32_t group_shift = 0);
   // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
   void add(uint64_t key, const uint8_t* value);
   size_t entries() const { return keys_.size(); }
@@ -38,6 +45,7 @@ class DeltaWriter {
   uint32_t kind_;
   uint64_t sequence_;
   uint32_t value_size_;
+  uint32_t group_shift_;
   std::vector<uint64_t> keys_;
   std::vector<uint8_t> values_;
 };
@@ -47,6 +55,7 @@ struct DecodedDelta {
   uint32_t kind = 0;
   uint64_t sequence = 0;
   uint32_t value_size = 0;
+  uint32_t group_shift = 0;
   std::vector<uint64_t> keys;
   std::vector<uint8_t> values;
   const uint8_t* value(size_t i) const { return values.data() + i * value_size; }

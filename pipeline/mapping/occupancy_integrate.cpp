@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <numeric>
 #include <string>
 
 #include "pipeline/mapping/map_delta.hpp"
@@ -16,9 +17,12 @@ namespace {
 
 int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
 
-void serialise(const Voxel& v, uint8_t out[8]) {
-  out[0] = uint8_t(uint16_t(v.lo));
-  out[1] = uint8_t(uint16_t(v.lo) >> 8);
+// Delta value layout: log-odds as its step index above the clamping minimum (small numbers:
+// the high byte is almost always 0), range, colour, meta.
+void serialise(const Voxel& v, int16_t min_q, int16_t step, uint8_t out[8]) {
+  const uint16_t code = uint16_t((int(v.lo) - int(min_q)) / int(step));
+  out[0] = uint8_t(code);
+  out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(v.dist);
   out[3] = uint8_t(v.dist >> 8);
   out[4] = v.rgb.r;
@@ -26,13 +30,15 @@ void serialise(const Voxel& v, uint8_t out[8]) {
   out[6] = v.rgb.b;
   out[7] = v.meta;
 }
-Voxel deserialise(const uint8_t in[8]) {
-  Voxel v;
-  v.lo = int16_t(uint16_t(in[0] | in[1] << 8));
+// Returns false when the log-odds code is outside [min_q, max_q].
+bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
+  const int lo = int(min_q) + int(uint16_t(in[0] | in[1] << 8)) * int(step);
+  if (lo > max_q) return false;
+  v.lo = int16_t(lo);
   v.dist = uint16_t(in[2] | in[3] << 8);
   v.rgb = {in[4], in[5], in[6]};
   v.meta = in[7];
-  return v;
+  return true;
 }
 
 // Min/max pyramid of the per-pixel update limits: `lo` is the camera z below which a voxel is
@@ -105,6 +111,8 @@ OccupancyMap::Impl::Impl(const OccupancyMapConfig& c) : config(c) {
   miss_q = quantise_lo(c.log_odds_miss);
   min_q = quantise_lo(c.log_odds_min);
   max_q = quantise_lo(c.log_odds_max);
+  lo_step =
+      int16_t(std::gcd(std::gcd(int(hit_q), -int(miss_q)), std::gcd(-int(min_q), int(max_q))));
   occ_thr_q = c.occupied_threshold / kLogOddsScale;
   free_thr_q = c.free_threshold / kLogOddsScale;
   bounded = !c.bounds.isEmpty();
@@ -193,7 +201,7 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
   const Block& kb = b;
   const uint32_t begin = uint32_t(entries.size());
   entries.push_back({0, b.coarse});
-  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), begin, begin + 1});
+  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), bi, begin, begin + 1});
   refresh_masks(bi);
 }
 
@@ -219,10 +227,10 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
     entries.resize(entry_begin);
     if (was_fine || !(c == old)) {
       entries.push_back({0, c});
-      groups.push_back({morton, entry_begin, entry_begin + 1});
+      groups.push_back({morton, bi, entry_begin, entry_begin + 1});
     }
   } else if (entries.size() > entry_begin) {
-    groups.push_back({morton, entry_begin, uint32_t(entries.size())});
+    groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
   }
   refresh_masks(bi);
 }
@@ -271,16 +279,50 @@ void OccupancyMap::Impl::update_frontiers() {
 BackgroundDelta OccupancyMap::Impl::write_delta() {
   std::sort(groups.begin(), groups.end(),
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
-  DeltaWriter w(kBackgroundDeltaKind, version, 8);
+  DeltaWriter w(kBackgroundDeltaKind, version, 8, 10);
   BackgroundDelta out;
   uint8_t buf[8];
+  auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
+    serialise(v, min_q, lo_step, buf);
+    w.add(morton << 10 | sub, buf);
+  };
+  // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
+  // whose voxels all hold the same new value, one entry each: free space converging next to a
+  // surface is uniform and becomes a few entries instead of hundreds.
+  std::array<uint8_t, kBlockVoxels> changed, done;
+  std::vector<std::pair<unsigned, Voxel>> cells;
   for (const DeltaGroup& g : groups) {
-    for (uint32_t i = g.begin; i < g.end; ++i) {
-      const DeltaEntry& e = entries[i];
-      serialise(e.v, buf);
-      w.add(g.morton << 10 | e.sub, buf);
-      out.voxels_changed += e.sub == 0 ? kBlockVoxels : 1;
+    const Block& b = blocks[g.block];
+    if (entries[g.begin].sub == 0) {
+      put(g.morton, 0, entries[g.begin].v);
+      out.voxels_changed += kBlockVoxels;
+      continue;
     }
+    changed.fill(0);
+    done.fill(0);
+    for (uint32_t i = g.begin; i < g.end; ++i) changed[entries[i].sub - 512] = 1;
+    out.voxels_changed += g.end - g.begin;
+    const Voxel* v = fine(b);
+    cells.clear();
+    for (unsigned sub : {1u, 16u}) {
+      const unsigned count = sub == 1 ? 8 : 64;
+      for (unsigned c = sub; c < sub + count; ++c) {
+        bool any = false, uniform = true, free_of_done = true;
+        int first = -1;
+        for_each_cell_voxel(c, [&](int i) {
+          if (first < 0) first = i;
+          any = any || changed[size_t(i)];
+          uniform = uniform && v[i] == v[first];
+          free_of_done = free_of_done && !done[size_t(i)];
+        });
+        if (!any || !uniform || !free_of_done) continue;
+        for_each_cell_voxel(c, [&](int i) { done[size_t(i)] = 1; });
+        cells.emplace_back(c, v[first]);
+      }
+    }
+    for (int i = 0; i < kBlockVoxels; ++i)
+      if (changed[size_t(i)] && !done[size_t(i)]) cells.emplace_back(512u + unsigned(i), v[i]);
+    for (const auto& [sub, val] : cells) put(g.morton, sub, val);
   }
   out.entries = w.entries();
   out.payload = w.finish();
@@ -437,7 +479,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
             if (!m.bounds.contains(pw)) continue;
           }
           const int idx = voxel_index(x, y, z);
-          if (m.apply_update(vox[idx], delta, quantise_dist(p.norm()), col))
+          const uint16_t dist =
+              (delta > 0 || m.config.free_space_distance) ? quantise_dist(p.norm()) : kNoDist;
+          if (m.apply_update(vox[idx], delta, dist, col))
             m.entries.push_back({uint16_t(512 + idx), vox[idx]});
         }
       }
@@ -453,7 +497,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       const Voxel old = b.coarse;
       const Eigen::Vector3f centre =
           (bk.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.block_size;
-      m.apply_update(b.coarse, m.miss_q, quantise_dist((centre - t_WC).norm()), nullptr);
+      m.apply_update(b.coarse, m.miss_q,
+                     m.config.free_space_distance ? quantise_dist((centre - t_WC).norm()) : kNoDist,
+                     nullptr);
       m.finish_coarse_edit(bi, old);
       return;
     }
@@ -465,7 +511,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
         for (int x = 0; x < 8; ++x, p += step_x) {
           const int idx = voxel_index(x, y, z);
-          if (m.apply_update(vox[idx], m.miss_q, quantise_dist(p.norm()), nullptr))
+          if (m.apply_update(vox[idx], m.miss_q,
+                             m.config.free_space_distance ? quantise_dist(p.norm()) : kNoDist,
+                             nullptr))
             m.entries.push_back({uint16_t(512 + idx), vox[idx]});
         }
       }
@@ -572,9 +620,11 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
   // Check everything before changing the map.
   for (size_t i = 0; i < d.keys.size(); ++i) {
     const uint64_t sub = d.keys[i] & 1023;
-    const Voxel v = deserialise(d.value(i));
+    Voxel v;
     const std::string where = "background delta: entry " + std::to_string(i) + ": ";
-    if (sub != 0 && sub < 512)
+    if (!deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v))
+      return error(ErrorCode::kCorrupt, where + "log-odds code outside the clamping range");
+    if (sub != 0 && !for_each_cell_voxel(unsigned(sub), [](int) {}))
       return error(ErrorCode::kCorrupt, where + "bad cell index " + std::to_string(sub));
     if ((d.keys[i] >> 10) >> (3 * kBlockCoordBits) != 0)
       return error(ErrorCode::kCorrupt, where + "block key out of range");
@@ -597,13 +647,15 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       b.stamp = m.stamp;
       touched.push_back(bi);
     }
-    const Voxel v = deserialise(d.value(i));
+    Voxel v;
+    deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v);
     if (sub == 0) {
       m.release_slab(b);
       b.coarse = v;
     } else {
       m.expand(b);
-      m.fine(b)[sub - 512] = v;
+      Voxel* vox = m.fine(b);
+      for_each_cell_voxel(unsigned(sub), [&](int j) { vox[j] = v; });
     }
   }
   for (uint32_t bi : touched) m.refresh_masks(bi);

@@ -28,7 +28,7 @@ constexpr int32_t kBlockCoordOffset = 1 << (kBlockCoordBits - 1);
 // A voxel (or the single value of a coarse block): 8 bytes.
 struct Voxel {
   int16_t lo = 0;           // log-odds / 1000, 0 when unobserved
-  uint16_t dist = kNoDist;  // minimum observed Euclidean range, millimetres
+  uint16_t dist = kNoDist;  // minimum observed Euclidean range, centimetres
   Rgb8 rgb;
   uint8_t meta = 0;  // bit 7: observed; bits 0-6: colour weight (hit count, saturating)
   bool observed() const { return meta & kObservedBit; }
@@ -40,11 +40,11 @@ struct Voxel {
 static_assert(sizeof(Voxel) == 8);
 
 inline float dist_metres(uint16_t d) {
-  return d == kNoDist ? std::numeric_limits<float>::infinity() : float(d) * 0.001f;
+  return d == kNoDist ? std::numeric_limits<float>::infinity() : float(d) * 0.01f;
 }
 inline uint16_t quantise_dist(float range) {
-  const float mm = range * 1000.0f + 0.5f;
-  return mm >= 65534.0f ? uint16_t(65534) : uint16_t(mm);
+  const float cm = range * 100.0f + 0.5f;
+  return cm >= 65534.0f ? uint16_t(65534) : uint16_t(cm);
 }
 
 inline uint64_t spread3(uint64_t v) {  // 21 bits -> every third bit
@@ -137,17 +137,43 @@ class BlockHash {
   size_t size_ = 0;
 };
 
-// One changed cell recorded during an update: sub 0 = the coarse block, 512 + i = voxel i.
+// One changed cell recorded during an update. `sub` (the low 10 bits of a delta key) names the
+// cell of the block: 0 the coarse block, 1 + c one of the 8 cubes of 4^3 voxels, 16 + g one of
+// the 64 cubes of 2^3 voxels, 512 + i voxel i (cube origins: bit fields of c and g as x, y, z).
+// Cubes appear in deltas only, where every voxel of the cube takes the same new value.
 struct DeltaEntry {
   uint16_t sub;
   Voxel v;
 };
 struct DeltaGroup {
   uint64_t morton;
+  uint32_t block;
   uint32_t begin, end;
 };
 
 inline int voxel_index(int x, int y, int z) { return x + 8 * y + 64 * z; }
+
+// The voxels of delta cell `sub` (>= 1): calls f(voxel index). Returns false for a bad sub.
+template <typename F>
+bool for_each_cell_voxel(unsigned sub, F&& f) {
+  int side, ox, oy, oz;
+  if (sub >= 1 && sub <= 8) {
+    const unsigned c = sub - 1;
+    side = 4, ox = int(c & 1) * 4, oy = int((c >> 1) & 1) * 4, oz = int((c >> 2) & 1) * 4;
+  } else if (sub >= 16 && sub < 80) {
+    const unsigned g = sub - 16;
+    side = 2, ox = int(g & 3) * 2, oy = int((g >> 2) & 3) * 2, oz = int((g >> 4) & 3) * 2;
+  } else if (sub >= 512 && sub < 1024) {
+    f(int(sub - 512));
+    return true;
+  } else {
+    return false;
+  }
+  for (int z = 0; z < side; ++z)
+    for (int y = 0; y < side; ++y)
+      for (int x = 0; x < side; ++x) f(voxel_index(ox + x, oy + y, oz + z));
+  return true;
+}
 
 }  // namespace semexp::pipeline::occupancy_detail
 
@@ -165,6 +191,7 @@ struct OccupancyMap::Impl {
   OccupancyMapConfig config;
   float res, inv_res, block_size;
   int16_t hit_q, miss_q, min_q, max_q;
+  int16_t lo_step;  // gcd of the four: every stored log-odds is min_q + k lo_step (delta code k)
   float occ_thr_q, free_thr_q;  // thresholds in stored units
   bool bounded;
   Eigen::AlignedBox3f bounds;

@@ -13,7 +13,7 @@
 // log-odds, whether all or any voxels are observed) so sphere queries and ray marches step
 // over free and unknown space a block at a time.
 //
-// Values are stored quantised (log-odds in 1/1000, minimum range in millimetres), so deltas
+// Values are stored quantised (log-odds in 1/1000, minimum range in centimetres), so deltas
 // carry exact values and replaying them rebuilds the same map bit for bit.
 //
 // Not thread safe. Deterministic: the same calls give the same map, deltas and answers.
@@ -63,6 +63,12 @@ struct OccupancyMapConfig {
   // paper section IV-A3), which saturates here: later colours still count 1/(weight+1), and a
   // surface seen every frame stops changing its stored weight (compact deltas).
   int colour_max_weight = 16;
+  // Whether observations as free space also lower a voxel's minimum observed range. Off by
+  // default: the paper uses the range of surfaces (IV-A2, the background distance gain of IV-D3,
+  // the observed-distance coverage), and free-space ranges change on most voxels in view every
+  // frame as the camera moves, which would dominate the deltas. Off, min_observed_distance is
+  // the range of the closest surface (hit) observation and +inf for space only seen free.
+  bool free_space_distance = false;
   // Voxels whose centre is outside `bounds` are never updated; an empty box (the default) means
   // unbounded.
   Eigen::AlignedBox3f bounds;
@@ -124,8 +130,10 @@ class OccupancyMap {
 
   // Point queries (p_W in metres).
   Occupancy occupancy(const Eigen::Vector3f& p_W) const;
-  float log_odds(const Eigen::Vector3f& p_W) const;               // 0 if never observed
-  float min_observed_distance(const Eigen::Vector3f& p_W) const;  // +inf if never observed
+  float log_odds(const Eigen::Vector3f& p_W) const;  // 0 if never observed
+  // Minimum Euclidean range (m) from a camera centre to the voxel centre over the frames that
+  // observed it (as a surface only, unless config.free_space_distance); +inf if none.
+  float min_observed_distance(const Eigen::Vector3f& p_W) const;
   bool observed(const Eigen::Vector3f& p_W) const;
 
   // Whether every voxel meeting the sphere (or the swept sphere from a to b) is free. Unknown is

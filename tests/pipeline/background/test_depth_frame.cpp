@@ -1,0 +1,82 @@
+#include "pipeline/mapping/depth_frame.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace semexp::pipeline {
+namespace {
+
+DepthFrame good_frame() {
+  DepthFrame f;
+  f.camera.width = 32;
+  f.camera.height = 24;
+  f.depth = Image<float>(32, 24, 2.0f);
+  f.rgb = Image<Rgb8>(32, 24, Rgb8{1, 2, 3});
+  return f;
+}
+
+TEST(DepthFrame, AcceptsAGoodFrameAndEmptyRgb) {
+  DepthFrame f = good_frame();
+  EXPECT_TRUE(validate(f).is_ok()) << validate(f).message();
+  f.rgb = {};
+  EXPECT_TRUE(validate(f).is_ok());
+  f.depth.at(3, 4) = 0.0f;  // invalid readings are allowed
+  EXPECT_TRUE(validate(f).is_ok());
+}
+
+TEST(DepthFrame, NamesTheBadPixel) {
+  DepthFrame f = good_frame();
+  f.depth.at(12, 20) = std::numeric_limits<float>::quiet_NaN();
+  Status s = validate(f);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_EQ(s.code(), ErrorCode::kBadInput);
+  EXPECT_EQ(s.message(), "depth pixel (12, 20): NaN");
+
+  f = good_frame();
+  f.depth.at(1, 2) = std::numeric_limits<float>::infinity();
+  EXPECT_EQ(validate(f).message(), "depth pixel (1, 2): infinite (+inf)");
+
+  f = good_frame();
+  f.depth.at(5, 0) = -0.5f;
+  EXPECT_EQ(validate(f).message(), "depth pixel (5, 0): negative (-0.5 m)");
+}
+
+TEST(DepthFrame, RejectsMismatchedSizes) {
+  DepthFrame f = good_frame();
+  f.depth = Image<float>(31, 24, 1.0f);
+  EXPECT_NE(validate(f).message().find("depth image: size 31x24 does not match the camera's 32x24"),
+            std::string::npos);
+  f = good_frame();
+  f.rgb = Image<Rgb8>(32, 25);
+  EXPECT_NE(validate(f).message().find("rgb image: size 32x25"), std::string::npos);
+  f = good_frame();
+  f.depth.data.pop_back();  // inconsistent with its own width x height
+  EXPECT_FALSE(validate(f).is_ok());
+}
+
+TEST(DepthFrame, RejectsBadPoses) {
+  DepthFrame f = good_frame();
+  f.T_WC.linear() *= 1.01f;
+  EXPECT_NE(validate(f).message().find("T_WC: rotation is not orthonormal"), std::string::npos);
+  f = good_frame();
+  f.T_WC.linear() = Eigen::Vector3f(1, 1, -1).asDiagonal();
+  EXPECT_NE(validate(f).message().find("reflection"), std::string::npos);
+  f = good_frame();
+  f.T_WC.translation().x() = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(validate(f).message(), "T_WC(0, 3): NaN");
+}
+
+TEST(DepthFrame, RejectsBadIntrinsics) {
+  DepthFrame f = good_frame();
+  f.camera.fx = -1.0f;
+  EXPECT_EQ(validate(f).code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(validate(f).message().find("camera.fx"), std::string::npos);
+  f = good_frame();
+  f.camera.d_max = 0.05f;
+  EXPECT_NE(validate(f).message().find("camera.d_max"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace semexp::pipeline
