@@ -9,9 +9,9 @@
 #include <zstd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -165,8 +165,8 @@ int main(int argc, char** argv) {
     t_octo.push_back(now_ms() - t0);
   }
 
-  std::printf("frames: %zu (OctoMap: %d), 320x240, r = %.2f m, one thread\n", frames.size(), n_octo,
-              cfg.resolution);
+  std::printf("frames: %zu (OctoMap: %d), 320x240, r = %.2f m, one thread, thread CPU time\n",
+              frames.size(), n_octo, cfg.resolution);
   std::printf("semexp occupancy + frontiers: median %.2f ms, mean %.2f ms per frame\n",
               median(t_ours), mean(t_ours));
   std::printf("stock OctoMap insertPointCloud: median %.1f ms, mean %.1f ms per frame\n",

@@ -137,8 +137,8 @@ void OccupancyMap::Impl::release_slab(Block& b) {
   b.slab = -1;
 }
 
-bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
-                                      const Rgb8* colour) const {
+inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
+                                             const Rgb8* colour) const {
   const Voxel old = v;
   const int lo = std::clamp(int(v.lo) + int(delta), int(min_q), int(max_q));
   v.lo = int16_t(lo);
@@ -213,7 +213,7 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   // (then the block keeps the smallest range of its voxels: free space needs no finer one).
   bool same = true, clamped_free = true;
   uint16_t dmin = kNoDist;
-  for (int i = 0; i < kBlockVoxels; ++i) {
+  for (int i = 0; i < kBlockVoxels && (same || clamped_free); ++i) {
     same = same && v[i] == v[0];
     clamped_free = clamped_free && v[i].observed() && v[i].lo == min_q;
     dmin = std::min(dmin, v[i].dist);
@@ -304,21 +304,47 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
     out.voxels_changed += g.end - g.begin;
     const Voxel* v = fine(b);
     cells.clear();
-    for (unsigned sub : {1u, 16u}) {
-      const unsigned count = sub == 1 ? 8 : 64;
-      for (unsigned c = sub; c < sub + count; ++c) {
-        bool any = false, uniform = true, free_of_done = true;
-        int first = -1;
-        for_each_cell_voxel(c, [&](int i) {
-          if (first < 0) first = i;
-          any = any || changed[size_t(i)];
-          uniform = uniform && v[i] == v[first];
-          free_of_done = free_of_done && !done[size_t(i)];
-        });
-        if (!any || !uniform || !free_of_done) continue;
-        for_each_cell_voxel(c, [&](int i) { done[size_t(i)] = 1; });
-        cells.emplace_back(c, v[first]);
-      }
+    // The 64 cubes of 2^3: uniform (all 8 voxels equal) and touched (one of them changed).
+    std::array<uint8_t, 64> uni2, any2;
+    std::array<int, 64> first2;
+    for (unsigned gi = 0; gi < 64; ++gi) {
+      const int ox = int(gi & 3) * 2, oy = int((gi >> 2) & 3) * 2, oz = int((gi >> 4) & 3) * 2;
+      const int f = voxel_index(ox, oy, oz);
+      bool u = true, a = false;
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const int i = f + voxel_index(dx, dy, dz);
+            u = u && v[i] == v[f];
+            a = a || changed[size_t(i)];
+          }
+      uni2[gi] = u;
+      any2[gi] = a;
+      first2[gi] = f;
+    }
+    // A 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
+    for (unsigned c = 0; c < 8; ++c) {
+      const unsigned bx = (c & 1) * 2, by = ((c >> 1) & 1) * 2, bz = ((c >> 2) & 1) * 2;
+      bool u = true, a = false;
+      const unsigned g0 = bx + 4 * by + 16 * bz;
+      for (unsigned dz = 0; dz < 2; ++dz)
+        for (unsigned dy = 0; dy < 2; ++dy)
+          for (unsigned dx = 0; dx < 2; ++dx) {
+            const unsigned gi = g0 + dx + 4 * dy + 16 * dz;
+            u = u && uni2[gi] && v[first2[gi]] == v[first2[g0]];
+            a = a || any2[gi];
+          }
+      if (!u || !a) continue;
+      for (unsigned dz = 0; dz < 2; ++dz)
+        for (unsigned dy = 0; dy < 2; ++dy)
+          for (unsigned dx = 0; dx < 2; ++dx) uni2[g0 + dx + 4 * dy + 16 * dz] = 2;  // covered
+      for_each_cell_voxel(1 + c, [&](int i) { done[size_t(i)] = 1; });
+      cells.emplace_back(1 + c, v[first2[g0]]);
+    }
+    for (unsigned gi = 0; gi < 64; ++gi) {
+      if (uni2[gi] != 1 || !any2[gi]) continue;
+      for_each_cell_voxel(16 + gi, [&](int i) { done[size_t(i)] = 1; });
+      cells.emplace_back(16 + gi, v[first2[gi]]);
     }
     for (int i = 0; i < kBlockVoxels; ++i)
       if (changed[size_t(i)] && !done[size_t(i)]) cells.emplace_back(512u + unsigned(i), v[i]);
