@@ -3,7 +3,10 @@
 // of the same points (the target: at most 1/15 of OctoMap's time). Also the mean delta
 // size per frame after zstd-1 against the frame's zstd-1 compressed 16-bit depth image.
 //
-//   build/bench/mapping/bench_background_mapping [--frames N] [--octomap-frames N]
+//   build/bench/mapping/bench_background_mapping [--frames N] [--octomap-frames N] [--band B]
+//       [--defer] [--analyse]
+// --analyse classifies the delta entries (replaying them into a second map); --defer sets
+// OccupancyMapConfig::defer_border_blocks. Times are thread CPU time (the machine may be shared).
 
 #include <octomap/octomap.h>
 #include <zstd.h>
@@ -50,10 +53,13 @@ double mean(const std::vector<double>& v) {
 
 int main(int argc, char** argv) {
   int n_frames = 100, n_octo = 100;
-  bool analyse = false;
+  bool analyse = false, defer = false;
   float band = OccupancyMapConfig{}.surface_band;
   for (int i = 1; i < argc; ++i)
-    if (!std::strcmp(argv[i], "--analyse")) analyse = true;
+    if (!std::strcmp(argv[i], "--analyse"))
+      analyse = true;
+    else if (!std::strcmp(argv[i], "--defer"))
+      defer = true;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--frames"))
       n_frames = std::atoi(argv[++i]);
@@ -73,13 +79,15 @@ int main(int argc, char** argv) {
   // semexp: integrate + frontier maintenance (incremental, inside integrate) + delta encoding.
   OccupancyMapConfig cfg;
   cfg.surface_band = band;
+  cfg.defer_border_blocks = defer;
   OccupancyMap map(cfg);
   (void)map.initialise_free_sphere(frames[0].T_WC.translation(), cfg.initial_free_radius);
   std::vector<double> t_ours, delta_z, depth_z, delta_raw;
   // --analyse: classify each delta entry against the map before it (replayed alongside).
   OccupancyMap before(cfg);
   double z_keys = 0, z_planes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  uint64_t n_lo_from_clamp = 0, n_lo_up = 0;
+  uint64_t n_lo_from_clamp = 0, n_lo_up = 0, n_blocks_surf = 0, n_blocks_nosurf = 0,
+           n_entries_surf = 0, n_entries_nosurf = 0;
   uint64_t n_coarse = 0, n_new = 0, n_lo = 0, n_dist = 0, n_other = 0;
   if (analyse)
     (void)before.initialise_free_sphere(frames[0].T_WC.translation(), cfg.initial_free_radius);
@@ -125,6 +133,25 @@ int main(int argc, char** argv) {
           ++n_other;
       }
       (void)before.apply_delta(d->payload);
+      // Entries from blocks holding a surface (an occupied voxel) against surface-free blocks.
+      {
+        uint64_t last_block = ~0ull;
+        bool surf = false;
+        for (size_t i = 0; i < dd.keys.size(); ++i) {
+          const uint64_t blk = dd.keys[i] >> 10;
+          if (blk != last_block) {
+            last_block = blk;
+            surf = false;
+            const Eigen::Vector3i bk = od::block_from_morton(blk);
+            for (int v = 0; v < 512 && !surf; ++v)
+              surf = before.occupancy(before.voxel_centre(
+                         bk * 8 + Eigen::Vector3i(v & 7, (v >> 3) & 7, v >> 6))) ==
+                     Occupancy::kOccupied;
+            (surf ? n_blocks_surf : n_blocks_nosurf)++;
+          }
+          (surf ? n_entries_surf : n_entries_nosurf)++;
+        }
+      }
       std::vector<uint8_t> keys, planes[8];
       uint64_t prev = 0;
       for (size_t i = 0; i < dd.keys.size(); ++i) {
@@ -189,6 +216,11 @@ int main(int argc, char** argv) {
                 z_keys / double(frames.size()));
     for (double z : z_planes) std::printf(" %.0f", z / double(frames.size()));
     std::printf("\n");
+    std::printf("per frame: blocks with surface %.0f (%.0f entries), without %.0f (%.0f entries)\n",
+                double(n_blocks_surf) / double(frames.size()),
+                double(n_entries_surf) / double(frames.size()),
+                double(n_blocks_nosurf) / double(frames.size()),
+                double(n_entries_nosurf) / double(frames.size()));
     std::printf("log-odds changes from a clamp %.0f, upwards %.0f per frame\n",
                 double(n_lo_from_clamp) / double(frames.size()),
                 double(n_lo_up) / double(frames.size()));

@@ -1,6 +1,7 @@
 // Projective integration, the initial free sphere, deltas and their replay (paper IV-A).
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <numeric>
@@ -470,7 +471,60 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                         step_z = R_CW.col(2) * res;
 
   // Voxel-by-voxel update of one block (the surface band or a partly visible block).
+  // Decides every voxel first, then applies: a block cut by the image border with no surface
+  // hit is deferred (config.defer_border_blocks) without being allocated or refined.
+  struct Decision {
+    int16_t delta;
+    uint16_t dist;
+    int32_t pix;
+  };
+  std::array<Decision, kBlockVoxels> dec;
+  const float near_camera2 = 4.0f * m.block_size * m.block_size;
   auto fine_block = [&](const Eigen::Vector3i& bk) {
+    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
+    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    bool cut = false, hit = false, any = false;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y) {
+        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
+        for (int x = 0; x < 8; ++x, p += step_x) {
+          Decision& d = dec[size_t(voxel_index(x, y, z))];
+          d.delta = 0;
+          const float pz = p.z();
+          if (pz <= 1e-4f) continue;
+          const float iz = 1.0f / pz;
+          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
+          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) {
+            cut = true;
+            continue;
+          }
+          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
+          if (pz < near[pix]) {
+            d.delta = m.miss_q;
+          } else if (pz <= far[pix]) {
+            d.delta = m.hit_q;
+            hit = true;
+          } else {
+            continue;
+          }
+          if (m.bounded) {
+            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+            if (!m.bounds.contains(pw)) {
+              d.delta = 0;
+              continue;
+            }
+          }
+          any = true;
+          d.pix = int32_t(pix);
+          d.dist =
+              (d.delta > 0 || m.config.free_space_distance) ? quantise_dist(p.norm()) : kNoDist;
+        }
+      }
+    if (!any) return;
+    if (cut && !hit && m.config.defer_border_blocks) {
+      const Eigen::Vector3f centre = p0_W + Eigen::Vector3f::Constant(3.5f * res);
+      if ((centre - t_WC).squaredNorm() > near_camera2) return;
+    }
     const uint32_t bi = m.get_or_create(bk);
     Block& b = m.blocks[bi];
     const bool was_fine = b.slab >= 0;
@@ -478,39 +532,13 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     m.expand(b);
     Voxel* vox = m.fine(b);
     const uint32_t begin = uint32_t(m.entries.size());
-    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
-    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
-    for (int z = 0; z < 8; ++z)
-      for (int y = 0; y < 8; ++y) {
-        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
-        for (int x = 0; x < 8; ++x, p += step_x) {
-          const float pz = p.z();
-          if (pz <= 1e-4f) continue;
-          const float iz = 1.0f / pz;
-          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
-          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) continue;
-          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
-          int16_t delta;
-          const Rgb8* col = nullptr;
-          if (pz < near[pix]) {
-            delta = m.miss_q;
-          } else if (pz <= far[pix]) {
-            delta = m.hit_q;
-            if (rgb) col = rgb + pix;
-          } else {
-            continue;
-          }
-          if (m.bounded) {
-            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-            if (!m.bounds.contains(pw)) continue;
-          }
-          const int idx = voxel_index(x, y, z);
-          const uint16_t dist =
-              (delta > 0 || m.config.free_space_distance) ? quantise_dist(p.norm()) : kNoDist;
-          if (m.apply_update(vox[idx], delta, dist, col))
-            m.entries.push_back({uint16_t(512 + idx), vox[idx]});
-        }
-      }
+    for (int idx = 0; idx < kBlockVoxels; ++idx) {
+      const Decision& d = dec[size_t(idx)];
+      if (d.delta == 0) continue;
+      const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
+      if (m.apply_update(vox[idx], d.delta, d.dist, col))
+        m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+    }
     m.finish_fine_edit(bi, was_fine, old, begin);
   };
 

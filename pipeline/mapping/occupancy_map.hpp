@@ -69,6 +69,14 @@ struct OccupancyMapConfig {
   // frame as the camera moves, which would dominate the deltas. Off, min_observed_distance is
   // the range of the closest surface (hit) observation and +inf for space only seen free.
   bool free_space_distance = false;
+  // A block that the image border cuts (a voxel centre in front of the camera projects outside
+  // the image) and that holds no surface hit in this frame is left for a frame that sees it
+  // whole, where it is updated as one coarse node, instead of being refined to voxels to carve
+  // its visible part. Blocks whose centre lies within two block sides of the camera are always
+  // updated (the space the MAV flies in). Off by default: it leaves free space at the frustum's
+  // sides unknown until seen whole; on the house sequence it saves 12 % of the delta bytes and
+  // 70 % of the allocated blocks (bench/mapping --defer).
+  bool defer_border_blocks = false;
   // Voxels whose centre is outside `bounds` are never updated; an empty box (the default) means
   // unbounded.
   Eigen::AlignedBox3f bounds;

@@ -53,28 +53,50 @@ struct DenseGrid {
   }
 };
 
+// Per map block of 8^3 voxels (keys >> 3), every voxel decided on its own; a block the image
+// border cuts with no hit is skipped when config.defer_border_blocks (unless near the camera).
 inline void integrate_projective(DenseGrid& g, const DepthFrame& f, const OccupancyMapConfig& c) {
   const Eigen::Isometry3f T_CW = f.T_WC.inverse();
   const PinholeCamera& cam = f.camera;
-  for (int z = 0; z < g.n.z(); ++z)
-    for (int y = 0; y < g.n.y(); ++y)
-      for (int x = 0; x < g.n.x(); ++x) {
-        const Eigen::Vector3i k = g.k0 + Eigen::Vector3i(x, y, z);
-        const Eigen::Vector3f p_W = g.centre(k);
-        const Eigen::Vector3f p = T_CW * p_W;
-        if (p.z() <= 1e-4f) continue;
-        const float u = cam.fx * p.x() / p.z() + cam.cx, v = cam.fy * p.y() / p.z() + cam.cy;
-        if (!(u > -0.5f && u < float(cam.width) - 0.5f && v > -0.5f &&
-              v < float(cam.height) - 0.5f))
-          continue;
-        const float d = f.depth.at(int(u + 0.5f), int(v + 0.5f));
-        const bool valid = d >= cam.d_min && d <= cam.d_max && d > 0.0f;
-        const float near = valid ? std::max(d - c.surface_band, 0.0f) : c.invalid_clear_distance;
-        const size_t i = g.index(k);
-        if (p.z() < near)
-          g.update(i, c.log_odds_miss, p.norm(), c);
-        else if (valid && p.z() <= d + c.surface_band)
-          g.update(i, c.log_odds_hit, p.norm(), c);
+  const Eigen::Vector3i b0(g.k0.x() >> 3, g.k0.y() >> 3, g.k0.z() >> 3);
+  const Eigen::Vector3i k1 = g.k0 + g.n - Eigen::Vector3i::Ones();
+  const Eigen::Vector3i b1(k1.x() >> 3, k1.y() >> 3, k1.z() >> 3);
+  const float block = 8.0f * g.res;
+  for (int bz = b0.z(); bz <= b1.z(); ++bz)
+    for (int by = b0.y(); by <= b1.y(); ++by)
+      for (int bx = b0.x(); bx <= b1.x(); ++bx) {
+        struct Upd {
+          size_t i;
+          float delta, range;
+        };
+        std::vector<Upd> upd;
+        bool cut = false, hit = false;
+        for (int v = 0; v < 512; ++v) {
+          const Eigen::Vector3i k =
+              Eigen::Vector3i(bx, by, bz) * 8 + Eigen::Vector3i(v & 7, (v >> 3) & 7, v >> 6);
+          const Eigen::Vector3f p = T_CW * g.centre(k);
+          if (p.z() <= 1e-4f) continue;
+          const float u = cam.fx * p.x() / p.z() + cam.cx, w = cam.fy * p.y() / p.z() + cam.cy;
+          if (!(u > -0.5f && u < float(cam.width) - 0.5f && w > -0.5f &&
+                w < float(cam.height) - 0.5f)) {
+            cut = true;
+            continue;
+          }
+          const float d = f.depth.at(int(u + 0.5f), int(w + 0.5f));
+          const bool valid = d >= cam.d_min && d <= cam.d_max && d > 0.0f;
+          const float near = valid ? std::max(d - c.surface_band, 0.0f) : c.invalid_clear_distance;
+          float delta = 0.0f;
+          if (p.z() < near)
+            delta = c.log_odds_miss;
+          else if (valid && p.z() <= d + c.surface_band)
+            delta = c.log_odds_hit, hit = true;
+          if (delta != 0.0f && g.contains(k)) upd.push_back({g.index(k), delta, p.norm()});
+        }
+        const Eigen::Vector3f centre =
+            (Eigen::Vector3i(bx, by, bz).cast<float>() + Eigen::Vector3f::Constant(0.5f)) * block;
+        const bool near_camera = (centre - f.T_WC.translation()).norm() <= 2.0f * block;
+        if (cut && !hit && c.defer_border_blocks && !near_camera) continue;
+        for (const Upd& u : upd) g.update(u.i, u.delta, u.range, c);
       }
 }
 

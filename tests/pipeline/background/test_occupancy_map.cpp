@@ -170,6 +170,7 @@ TEST(OccupancyMap, AgreesWithDenseProjectiveReference) {
     const Room room = cluttered_room(seed);
     OccupancyMapConfig cfg;
     cfg.free_space_distance = seed == 2;
+    cfg.defer_border_blocks = seed == 1;
     OccupancyMap map(cfg);
     const Eigen::Vector3i k0 = map.voxel_key(room.inside.min()) - Eigen::Vector3i::Constant(2);
     const Eigen::Vector3i k1 = map.voxel_key(room.inside.max()) + Eigen::Vector3i::Constant(2);
