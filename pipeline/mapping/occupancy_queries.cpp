@@ -260,22 +260,30 @@ double OccupancyMap::explored_volume(const Eigen::AlignedBox3f& bounds) const {
 const std::vector<Eigen::Vector3i>& OccupancyMap::frontiers() const {
   const Impl& m = *impl_;
   if (!m.frontier_cache_valid) {
-    m.frontier_cache.clear();
-    m.frontier_cache.reserve(m.frontier_total);
+    // Sort packed keys (21 bits per axis, x most significant: lexicographic order) as integers.
+    std::vector<uint64_t> packed;
+    packed.reserve(m.frontier_total);
+    constexpr int32_t kOff = 1 << 20;
     for (const Block& b : m.blocks) {
       for (int z = 0; z < 8; ++z) {
         uint64_t w = b.frontier[z];
         while (w) {
           const int i = std::countr_zero(w);
           w &= w - 1;
-          m.frontier_cache.push_back(b.key * 8 + Eigen::Vector3i(i & 7, i >> 3, z));
+          const Eigen::Vector3i k = b.key * 8 + Eigen::Vector3i(i & 7, i >> 3, z);
+          packed.push_back(uint64_t(uint32_t(k.x() + kOff)) << 42 |
+                           uint64_t(uint32_t(k.y() + kOff)) << 21 |
+                           uint64_t(uint32_t(k.z() + kOff)));
         }
       }
     }
-    std::sort(m.frontier_cache.begin(), m.frontier_cache.end(),
-              [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
-                return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-              });
+    std::sort(packed.begin(), packed.end());
+    m.frontier_cache.clear();
+    m.frontier_cache.reserve(packed.size());
+    for (uint64_t p : packed)
+      m.frontier_cache.emplace_back(int32_t((p >> 42) & 0x1fffff) - kOff,
+                                    int32_t((p >> 21) & 0x1fffff) - kOff,
+                                    int32_t(p & 0x1fffff) - kOff);
     m.frontier_cache_valid = true;
   }
   return m.frontier_cache;
