@@ -10,8 +10,8 @@
 // front of every measured surface are updated at the coarsest level, nodes wholly behind are
 // skipped, and only the blocks the surface band crosses are updated voxel by voxel. Each voxel
 // or coarse block is updated at most once per frame. Each block keeps a summary (maximum
-// log-odds, whether all or any voxels are observed) so sphere queries and ray marches step
-// over free and unknown space a block at a time.
+// log-odds, whether all its voxels are free, whether any is observed) so sphere queries and ray
+// marches step over free and unknown space a block at a time.
 //
 // Values are stored quantised (log-odds in 1/1000, minimum range in centimetres), so deltas
 // carry exact values and replaying them rebuilds the same map bit for bit.
@@ -75,7 +75,7 @@ struct OccupancyMapConfig {
   // its visible part. Blocks whose centre lies within two block sides of the camera are always
   // updated (the space the MAV flies in). Off by default: it leaves free space at the frustum's
   // sides unknown until seen whole; on the house sequence it saves 12 % of the delta bytes and
-  // 70 % of the allocated blocks (bench/mapping --defer).
+  // 5 % of the fine blocks, for 2 % less explored volume (bench/mapping --defer).
   bool defer_border_blocks = false;
   // Voxels whose centre is outside `bounds` are never updated; an empty box (the default) means
   // unbounded.
