@@ -21,6 +21,7 @@ Status DepthHistoryConfig::validate() const {
   if (!std::isfinite(min_invalid_fraction) || min_invalid_fraction <= 0.0f ||
       min_invalid_fraction > 1.0f)
     return bad("min_invalid_fraction must be in (0, 1]");
+  if (pixel_stride < 1 || pixel_stride > 64) return bad("pixel_stride must be in [1, 64]");
   return Status::ok();
 }
 
@@ -167,6 +168,7 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
         return error(ErrorCode::kBadInput, "depth history: depth at pixel (" + std::to_string(x) +
                                                ", " + std::to_string(y) +
                                                ") is not finite and >= 0");
+      if (x % config_.pixel_stride != 0 || y % config_.pixel_stride != 0) continue;
       const auto px = pixel_of(R * cam.ray_C(float(x), float(y)));
       if (!px) continue;
       const size_t k = size_t(px->second) * size_t(config_.width) + size_t(px->first);

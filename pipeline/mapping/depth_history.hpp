@@ -40,6 +40,8 @@ struct DepthHistoryConfig {
   int height = 10;
   float vertical_fov = 0.8574f;       // rad: the Table I camera's, 2 atan(120 / 262.5)
   float min_invalid_fraction = 0.5f;  // share of invalid frame pixels that zeroes a pixel
+  int pixel_stride = 2;  // every n-th frame pixel in x and y is looked at (a history pixel
+                         // spans some 40 x 20 of them at the Table I sizes)
   Status validate() const;
 };
 

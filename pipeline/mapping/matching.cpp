@@ -21,6 +21,11 @@ Status MatchingConfig::validate() const {
   if (!std::isfinite(occlusion_tolerance) || occlusion_tolerance < 0.0f)
     return bad("occlusion_tolerance must be >= 0 m");
   if (min_visible_pixels < 1) return bad("min_visible_pixels must be >= 1");
+  if (!std::isfinite(min_containment) || min_containment < 0.0f || min_containment > 1.0f)
+    return bad("min_containment must be in [0, 1]");
+  if (!std::isfinite(min_containment_share) || min_containment_share < 0.0f ||
+      min_containment_share > 1.0f)
+    return bad("min_containment_share must be in [0, 1]");
   return Status::ok();
 }
 
@@ -153,7 +158,7 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
   const size_t n_pixels = size_t(cam.width) * size_t(cam.height);
   std::vector<MatchDecision> out(detections.size());
   // (iou, detection, object) candidates.
-  std::vector<std::tuple<float, int, uint32_t>> candidates;
+  std::vector<std::tuple<float, int, uint32_t>> candidates, contained;
   for (size_t i = 0; i < detections.size(); ++i) {
     MatchDecision& m = out[i];
     m.detection = int(i);
@@ -177,6 +182,10 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
       continue;
     }
     m.outcome = MatchOutcome::kCreated;
+    // Containment: the same-class objects lying mostly inside the detection, together
+    // covering enough of it; the candidate is the one with the largest intersection.
+    size_t contained_in = 0, best_in = 0;
+    uint32_t best_id = 0;
     for (const auto& [id, in] : inter) {
       auto cls = object_class.find(id);
       if (cls == object_class.end() || cls->second != det.class_name) continue;
@@ -184,13 +193,22 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
       const float iou = float(in) / float(count + obj_pixels - in);
       m.iou = std::max(m.iou, iou);
       if (iou >= config.iou_threshold) candidates.emplace_back(iou, int(i), id);
+      if (config.min_containment > 0.0f &&
+          float(in) >= config.min_containment * float(obj_pixels)) {
+        contained_in += in;
+        if (in > best_in) best_in = in, best_id = id;
+      }
     }
+    if (best_id != 0 && float(contained_in) >= config.min_containment_share * float(count))
+      contained.emplace_back(float(best_in) / float(count), int(i), best_id);
   }
-  std::sort(candidates.begin(), candidates.end(), [](const auto& a, const auto& b) {
+  auto order = [](const auto& a, const auto& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) > std::get<0>(b);
     if (std::get<1>(a) != std::get<1>(b)) return std::get<1>(a) < std::get<1>(b);
     return std::get<2>(a) < std::get<2>(b);
-  });
+  };
+  std::sort(candidates.begin(), candidates.end(), order);
+  std::sort(contained.begin(), contained.end(), order);
   std::map<uint32_t, bool> taken;
   for (const auto& [iou, det, id] : candidates) {
     MatchDecision& m = out[size_t(det)];
@@ -199,6 +217,17 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
     m.outcome = MatchOutcome::kMatched;
     m.object_id = id;
     m.iou = iou;
+  }
+  for (const auto& [c, det, id] : contained) {
+    MatchDecision& m = out[size_t(det)];
+    if (m.outcome == MatchOutcome::kMatched || taken[id]) continue;
+    taken[id] = true;
+    m.outcome = MatchOutcome::kMatched;
+    m.by_containment = true;
+    m.object_id = id;
+    const size_t obj_pixels = rendered.visible.at(id).pixels;
+    const float in = c * float(m.pixels);
+    m.iou = in / (float(m.pixels) + float(obj_pixels) - in);
   }
   return out;
 }

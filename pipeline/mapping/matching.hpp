@@ -37,6 +37,15 @@ struct MatchingConfig {
                                           // than this is occluded (the background map holds the
                                           // objects too, at its coarser resolution)
   int min_visible_pixels = 20;  // an undetected object is "visible" from this many pixels on
+  // Beyond the paper: a detection left without an IoU match still matches a same-class
+  // object whose visible pixels lie at least `min_containment` inside it, if such objects
+  // together make up at least `min_containment_share` of the detection (the one with the
+  // largest overlap is taken). This catches a partly reconstructed object seen more
+  // completely (IoU falls below the threshold as new parts come into view), which would
+  // otherwise be duplicated, with duplicates then splitting later masks between them.
+  // 0 disables it (the paper's rule alone).
+  float min_containment = 0.8f;
+  float min_containment_share = 0.2f;
   Status validate() const;
 };
 
@@ -65,8 +74,9 @@ struct MatchDecision {
   int detection = 0;
   MatchOutcome outcome = MatchOutcome::kCreated;
   uint32_t object_id = 0;
-  float iou = 0.0f;   // with the matched object (best same-class IoU otherwise)
-  size_t pixels = 0;  // mask pixels
+  float iou = 0.0f;             // with the matched object (best same-class IoU otherwise)
+  bool by_containment = false;  // matched by the containment rule, not by IoU
+  size_t pixels = 0;            // mask pixels
 };
 
 // Checks every detection against the frame: mask size, class name, confidence.
@@ -74,7 +84,8 @@ Status validate_detections(const std::vector<Detection>& detections, const Pinho
 
 // One decision per detection, in detection order. Association is one-to-one: candidate
 // (detection, object) pairs of equal class with IoU >= threshold are taken greedily by
-// decreasing IoU (ties: lower detection index, then lower object id).
+// decreasing IoU (ties: lower detection index, then lower object id); then the remaining
+// detections by containment (see MatchingConfig), greedily by decreasing containment.
 std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
                                      const DepthFrame& frame, const ObjectMaskImage& rendered,
                                      const std::map<uint32_t, std::string>& object_class,

@@ -108,6 +108,9 @@ uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed) {
 std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,
                                            size_t* voxel_count) {
   std::vector<uint8_t> o;
+  size_t bits = 0;
+  for (const ObjectMap::Block* b : blocks) bits += b->changed.count();
+  o.reserve(8 + blocks.size() * (12 + ObjectMap::kBlockVoxels / 8) + bits * 10);
   put_varint(o, blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
   size_t count = 0;
@@ -193,10 +196,25 @@ Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
   return Status::ok();
 }
 
+uint64_t fnv1a64_words(const uint8_t* data, size_t size, uint64_t h) {
+  size_t i = 0;
+  for (; i + 8 <= size; i += 8) {
+    uint64_t w = 0;
+    for (int k = 0; k < 8; ++k) w |= uint64_t(data[i + size_t(k)]) << (8 * k);
+    h ^= w;
+    h *= 0x100000001b3ull;
+    h ^= h >> 29;
+  }
+  return fnv1a64(data + i, size - i, h);
+}
+
 uint64_t entry_digest(const ObjectDeltaEntry& e) {
+  ObjectDeltaEntry header = e;
+  header.payload.clear();
   std::vector<uint8_t> o;
-  put_entry_fields(o, e);
-  return fnv1a64(o.data(), o.size());
+  put_entry_fields(o, header);
+  put_u64(o, e.payload.size());
+  return fnv1a64_words(e.payload.data(), e.payload.size(), fnv1a64(o.data(), o.size()));
 }
 
 uint64_t delta_digest(const ObjectsDelta& d) {

@@ -27,7 +27,7 @@ struct ObjectDeltaEntry {
   Eigen::AlignedBox3f extent;    // the object's extent after this delta
   std::vector<uint8_t> payload;  // changed voxels, see above
   size_t voxels = 0;             // number of changed voxels in payload
-  uint64_t digest = 0;           // FNV-1a 64 of all fields above but `voxels`
+  uint64_t digest = 0;  // FNV-1a 64 of the header fields, then fnv1a64_words of the payload
 };
 
 struct ObjectsDelta {
@@ -37,6 +37,9 @@ struct ObjectsDelta {
 };
 
 uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed = 0xcbf29ce484222325ull);
+// The same over little-endian 64-bit words (bytes for the tail), with an extra shift-xor per
+// word: for large payloads, eight times fewer multiplications.
+uint64_t fnv1a64_words(const uint8_t* data, size_t size, uint64_t seed);
 
 // Payload of the changed voxels of `blocks` (sorted by coordinate, as changed_blocks() gives).
 std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,

@@ -278,6 +278,26 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
   const int max_w = config_.max_weight;
   const Eigen::Vector3f dx = R_CW.col(0) * r, dy = R_CW.col(1) * r, dz = R_CW.col(2) * r;
   size_t changed = 0;
+  if (x0 >= x1 || y0 >= y1) return 0;
+
+  // Tiles of kTile^2 pixels over the labelled box holding the largest labelled valid depth
+  // (0 = none): a block whose footprint has none is skipped, and so is a block lying wholly
+  // more than the truncation behind every depth in its footprint (all its voxels would be
+  // skipped: sdf <= d - z < -trunc).
+  constexpr int kTile = 8;
+  const int tw = (x1 - x0 + kTile - 1) / kTile, th = (y1 - y0 + kTile - 1) / kTile;
+  std::vector<float> tile_max(size_t(tw) * size_t(th), 0.0f);
+  for (int y = y0; y < y1; ++y) {
+    const size_t row = size_t(y) * size_t(labels.width);
+    float* trow = &tile_max[size_t((y - y0) / kTile) * size_t(tw)];
+    for (int x = x0; x < x1; ++x) {
+      if (labels.data[row + size_t(x)] == uint8_t(PixelLabel::kSkip)) continue;
+      const float d = frame.depth.data[row + size_t(x)];
+      if (!(d >= cam.d_min && d <= cam.d_max)) continue;
+      float& t = trow[(x - x0) / kTile];
+      t = std::max(t, d);
+    }
+  }
 
   for (auto& bp : blocks_) {
     Block& blk = *bp;
@@ -301,6 +321,13 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       by1 = std::min(y1, int(std::ceil(hi(c_C.y(), cam.fy, cam.cy))) + 1);
       if (bx0 >= bx1 || by0 >= by1) continue;
     }
+    float dmax = 0.0f;
+    for (int ty = (by0 - y0) / kTile; ty <= (by1 - 1 - y0) / kTile; ++ty) {
+      for (int tx = (bx0 - x0) / kTile; tx <= (bx1 - 1 - x0) / kTile; ++tx) {
+        dmax = std::max(dmax, tile_max[size_t(ty) * size_t(tw) + size_t(tx)]);
+      }
+    }
+    if (dmax == 0.0f || c_C.z() - rad > dmax + trunc) continue;
     const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
     int i = 0;
     for (int z = 0; z < kBlockSize; ++z) {
@@ -309,9 +336,12 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
         for (int x = 0; x < kBlockSize; ++x, ++i, p += dx) {
           if (p.z() < 1e-4f) continue;
           const float inv_z = 1.0f / p.z();
-          const int u = int(std::floor(cam.fx * p.x() * inv_z + cam.cx + 0.5f));
-          const int v = int(std::floor(cam.fy * p.y() * inv_z + cam.cy + 0.5f));
-          if (u < bx0 || u >= bx1 || v < by0 || v >= by1) continue;
+          // Nearest pixel; bx0, by0 >= 0, so truncation is floor for every accepted value.
+          const float fu = cam.fx * p.x() * inv_z + cam.cx + 0.5f;
+          const float fv = cam.fy * p.y() * inv_z + cam.cy + 0.5f;
+          if (!(fu >= float(bx0) && fu < float(bx1) && fv >= float(by0) && fv < float(by1)))
+            continue;
+          const int u = int(fu), v = int(fv);
           const uint8_t label = labels.data[size_t(v) * size_t(labels.width) + size_t(u)];
           if (label == uint8_t(PixelLabel::kSkip)) continue;
           const float d = frame.depth.data[size_t(v) * size_t(frame.depth.width) + size_t(u)];
@@ -335,7 +365,8 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
             if (colour) {
               const Rgb8 m = frame.rgb.data[size_t(v) * size_t(frame.rgb.width) + size_t(u)];
               auto avg = [&](uint8_t a, uint8_t b) {
-                return uint8_t(std::lrint(float(a) + (float(b) - float(a)) * inv_near));
+                return uint8_t(
+                    ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
               };
               vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
             }
@@ -344,7 +375,8 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
             if (label != uint8_t(PixelLabel::kNoForeground)) {
               const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
               const float fg = float(vox.foreground);
-              vox.foreground = uint8_t(std::clamp(std::lrint(fg + (m - fg) * inv_near), 0L, 255L));
+              vox.foreground =
+                  uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
             }
           }
           if (!(vox == before)) {

@@ -34,16 +34,18 @@ struct ObjectVoxel {
                                              : float(min_distance_mm) * 0.001f;
   }
 
+  // Round half away from zero, in plain arithmetic (no libm call in the integration loop).
+  static int round_nearest(float x) { return int(x + (x >= 0.0f ? 0.5f : -0.5f)); }
   // Quantisation: round to nearest; error at most 0.5 / 32767 (tsdf), 0.5 / 255 (foreground),
   // 0.5 mm (distance, up to kMaxDistance; beyond it saturates).
   static int16_t quantize_tsdf(float t) {
-    return int16_t(std::lrint(std::clamp(t, -1.0f, 1.0f) * kTsdfScale));
+    return int16_t(round_nearest(std::clamp(t, -1.0f, 1.0f) * kTsdfScale));
   }
   static uint8_t quantize_probability(float p) {
-    return uint8_t(std::lrint(std::clamp(p, 0.0f, 1.0f) * 255.0f));
+    return uint8_t(round_nearest(std::clamp(p, 0.0f, 1.0f) * 255.0f));
   }
   static uint16_t quantize_distance(float d) {
-    return uint16_t(std::lrint(std::clamp(d, 0.0f, kMaxDistance) * 1000.0f));
+    return uint16_t(round_nearest(std::clamp(d, 0.0f, kMaxDistance) * 1000.0f));
   }
 
   friend bool operator==(const ObjectVoxel&, const ObjectVoxel&) = default;

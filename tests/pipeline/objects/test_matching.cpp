@@ -174,6 +174,40 @@ TEST(Matching, UndetectedVisibleObjectGetsDepthButNoForeground) {
   EXPECT_TRUE(has_a);
 }
 
+TEST(Matching, PartlyKnownObjectSeenWholeIsMatchedByContainment) {
+  TwoChairs scene;
+  for (const bool containment : {true, false}) {
+    MatchingConfig mc;
+    if (!containment) mc.min_containment = 0.0f;
+    ObjectMaps maps(ObjectMapConfig{}, mc);
+    auto r = render(scene.shapes, scene.pose(0));
+    // First only the top third of chair A is detected (and so mapped).
+    Detection part = detection_of(r, 1, "chair");
+    int top = 240, bottom = 0;
+    for (int y = 0; y < 240; ++y)
+      for (int x = 0; x < 320; ++x)
+        if (part.mask.at(x, y)) top = std::min(top, y), bottom = std::max(bottom, y);
+    for (int y = top + (bottom - top) / 3; y < 240; ++y)
+      for (int x = 0; x < 320; ++x) part.mask.at(x, y) = 0;
+    ASSERT_TRUE(maps.integrate(r.frame, {part}, r.frame.depth).is_ok());
+    ASSERT_EQ(maps.objects().size(), 1u);
+    r = render(scene.shapes, scene.pose(1));
+    auto up = maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth);
+    ASSERT_TRUE(up.is_ok());
+    const MatchDecision& m = up->decisions[0];
+    EXPECT_LT(m.iou, 0.5f);
+    if (containment) {
+      EXPECT_EQ(m.outcome, MatchOutcome::kMatched);
+      EXPECT_TRUE(m.by_containment);
+      EXPECT_EQ(m.object_id, 1u);
+      EXPECT_EQ(maps.objects().size(), 1u);
+    } else {
+      EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
+      EXPECT_EQ(maps.objects().size(), 2u);
+    }
+  }
+}
+
 TEST(Matching, SmallAndDepthlessDetectionsAreDiscarded) {
   TwoChairs scene;
   ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
