@@ -109,7 +109,8 @@ std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Bl
                                            size_t* voxel_count) {
   std::vector<uint8_t> o;
   size_t bits = 0;
-  for (const ObjectMap::Block* b : blocks) bits += b->changed.count();
+  for (const ObjectMap::Block* b : blocks)
+    for (uint64_t w : b->changed) bits += size_t(__builtin_popcountll(w));
   o.reserve(8 + blocks.size() * (12 + ObjectMap::kBlockVoxels / 8) + bits * 10);
   put_varint(o, blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
@@ -117,24 +118,22 @@ std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Bl
   for (const ObjectMap::Block* b : blocks) {
     for (int a = 0; a < 3; ++a) put_varint(o, zigzag(int64_t(b->coord[a]) - prev[a]));
     prev = b->coord;
-    for (int byte = 0; byte < ObjectMap::kBlockVoxels / 8; ++byte) {
-      uint8_t m = 0;
-      for (int bit = 0; bit < 8; ++bit) {
-        if (b->changed.test(size_t(byte * 8 + bit))) m |= uint8_t(1u << bit);
-      }
-      o.push_back(m);
+    for (uint64_t w : b->changed) {
+      for (int k = 0; k < 8; ++k) o.push_back(uint8_t(w >> (8 * k)));
     }
-    for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
-      if (!b->changed.test(size_t(i))) continue;
-      const ObjectVoxel& v = b->voxels[size_t(i)];
-      put_u16(o, uint16_t(v.tsdf));
-      put_u16(o, v.weight);
-      put_u16(o, v.min_distance_mm);
-      put_u8(o, v.colour.r);
-      put_u8(o, v.colour.g);
-      put_u8(o, v.colour.b);
-      put_u8(o, v.foreground);
-      ++count;
+    for (size_t word = 0; word < b->changed.size(); ++word) {
+      for (uint64_t w = b->changed[word]; w; w &= w - 1) {
+        const size_t i = word * 64 + size_t(__builtin_ctzll(w));
+        const ObjectVoxel& v = b->voxels[i];
+        put_u16(o, uint16_t(v.tsdf));
+        put_u16(o, v.weight);
+        put_u16(o, v.min_distance_mm);
+        put_u8(o, v.colour.r);
+        put_u8(o, v.colour.g);
+        put_u8(o, v.colour.b);
+        put_u8(o, v.foreground);
+        ++count;
+      }
     }
   }
   if (voxel_count) *voxel_count = count;

@@ -40,12 +40,9 @@ ObjectMap::ObjectMap(uint32_t id, std::string class_name, float resolution,
       class_name_(std::move(class_name)),
       resolution_(resolution),
       truncation_(config.truncation_voxels * resolution),
-      config_(config) {}
-
-bool ObjectMap::is_surface(const ObjectVoxel& v) const {
-  return v.observed() && v.foreground_probability() + 1e-6f >= config_.foreground_threshold &&
-         std::abs(v.tsdf_value()) * truncation_ < resolution_;
-}
+      config_(config),
+      foreground_min_(uint8_t(std::ceil(config.foreground_threshold * 255.0f - 1e-3f))),
+      surface_tsdf_max_(int(ObjectVoxel::kTsdfScale / config.truncation_voxels)) {}
 
 const ObjectMap::Block* ObjectMap::block(const Eigen::Vector3i& b) const {
   auto it = index_.find(object_block_key(b));
@@ -166,8 +163,7 @@ std::optional<ObjectHit> ObjectMap::raycast(const Eigen::Vector3f& origin_W,
       const float sh = s_prev + (s - s_prev) * f_prev / (f_prev - f);
       const Eigen::Vector3f ph = origin_W + sh * d;
       const ObjectVoxel* v = voxel((ph / r).array().floor().cast<int>());
-      if (v && v->observed() &&
-          v->foreground_probability() + 1e-6f >= config_.foreground_threshold) {
+      if (v && v->observed() && is_foreground(*v)) {
         return ObjectHit{sh / n, ph, v->min_distance(), id_};
       }
     }
@@ -186,9 +182,7 @@ class ObjectMcVolume final : public McVolume {
   explicit ObjectMcVolume(const ObjectMap& map) : map_(map) {}
   bool sample(const Eigen::Vector3i& v, McSample* out) const override {
     const ObjectVoxel* x = map_.voxel(v);
-    if (!x || !x->observed() ||
-        x->foreground_probability() + 1e-6f < map_.config().foreground_threshold)
-      return false;
+    if (!x || !x->observed() || !map_.is_foreground(*x)) return false;
     out->sdf = x->tsdf_value() * map_.truncation();
     out->colour = x->colour;
     out->min_distance = x->min_distance();
@@ -380,7 +374,7 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
             }
           }
           if (!(vox == before)) {
-            blk.changed.set(size_t(i));
+            blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
             ++changed;
           }
         }
@@ -417,7 +411,7 @@ void ObjectMap::drop_unobserved_blocks(size_t first_new_block) {
 std::vector<const ObjectMap::Block*> ObjectMap::changed_blocks() const {
   std::vector<const Block*> out;
   for (const auto& b : blocks_) {
-    if (b->changed.any()) out.push_back(b.get());
+    if (b->any_changed()) out.push_back(b.get());
   }
   std::sort(out.begin(), out.end(), [](const Block* a, const Block* b) {
     return std::lexicographical_compare(a->coord.data(), a->coord.data() + 3, b->coord.data(),
@@ -427,7 +421,7 @@ std::vector<const ObjectMap::Block*> ObjectMap::changed_blocks() const {
 }
 
 void ObjectMap::clear_changes() {
-  for (auto& b : blocks_) b->changed.reset();
+  for (auto& b : blocks_) b->changed.fill(0);
 }
 
 void ObjectMap::recompute_bounds() {

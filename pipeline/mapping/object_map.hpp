@@ -10,7 +10,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
-#include <bitset>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -76,7 +76,14 @@ class ObjectMap {
   struct Block {
     Eigen::Vector3i coord = Eigen::Vector3i::Zero();
     std::array<ObjectVoxel, kBlockVoxels> voxels{};
-    std::bitset<kBlockVoxels> changed;  // voxels changed since the last take_changes()
+    // Voxels changed since the last clear_changes(): bit i % 64 of word i / 64 = voxel i.
+    std::array<uint64_t, kBlockVoxels / 64> changed{};
+    bool any_changed() const {
+      for (uint64_t w : changed) {
+        if (w) return true;
+      }
+      return false;
+    }
   };
   static int voxel_index(int x, int y, int z) { return x + kBlockSize * (y + kBlockSize * z); }
 
@@ -100,7 +107,11 @@ class ObjectMap {
   // The largest minimum observed range over the surface voxels (0 if none): the object is
   // observed well enough for the planner when this is at most d_obj.
   float min_observed_distance_max() const { return surface_stats().max_min_distance; }
-  bool is_surface(const ObjectVoxel& v) const;
+  bool is_foreground(const ObjectVoxel& v) const { return v.foreground >= foreground_min_; }
+  bool is_surface(const ObjectVoxel& v) const {
+    return v.observed() && v.foreground >= foreground_min_ &&
+           std::abs(int(v.tsdf)) < surface_tsdf_max_;
+  }
 
   // First zero crossing (outside to inside) along origin_W + t dir_W, t in [0, t_max];
   // dir_W need not be normalised (t is then in its units). Trilinear TSDF, only where all 8
@@ -136,7 +147,7 @@ class ObjectMap {
   // Drops blocks allocated since `first_new_block` that hold no observed voxel (so the block
   // set is exactly what deltas reproduce), and recomputes bounds.
   void drop_unobserved_blocks(size_t first_new_block);
-  // Blocks with changed voxels, sorted; clears the change marks.
+  // Blocks with changed voxels, sorted by coordinate.
   std::vector<const Block*> changed_blocks() const;
   void clear_changes();
   void recompute_bounds();
@@ -151,6 +162,8 @@ class ObjectMap {
   std::unordered_map<uint64_t, uint32_t> index_;  // block key -> blocks_ index (lookup only)
   Eigen::AlignedBox3f bounds_;
   Eigen::AlignedBox3f extent_;
+  uint8_t foreground_min_;  // foreground_threshold in fixed point (rounded up)
+  int surface_tsdf_max_;    // one voxel in fixed-point TSDF units
 };
 
 // Packs a block coordinate (each axis within +-2^20) into a hash key.
