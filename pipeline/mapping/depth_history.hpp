@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "common/result.hpp"
-#include "pipeline/mapping/object_frame.hpp"
+#include "pipeline/mapping/depth_frame.hpp"
 #include "pipeline/types.hpp"
 
 namespace semexp::pipeline {

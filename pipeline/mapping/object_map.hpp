@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "common/result.hpp"
+#include "pipeline/mapping/depth_frame.hpp"
 #include "pipeline/mapping/mesh.hpp"
-#include "pipeline/mapping/object_frame.hpp"
 #include "pipeline/mapping/object_voxel.hpp"
 
 namespace semexp::pipeline {

@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "common/result.hpp"
+#include "pipeline/mapping/depth_frame.hpp"
 #include "pipeline/mapping/matching.hpp"
 #include "pipeline/mapping/object_delta.hpp"
-#include "pipeline/mapping/object_frame.hpp"
 #include "pipeline/mapping/object_map.hpp"
 
 namespace semexp::pipeline {

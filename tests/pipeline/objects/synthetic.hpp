@@ -8,8 +8,8 @@
 #include <limits>
 #include <vector>
 
+#include "pipeline/mapping/depth_frame.hpp"
 #include "pipeline/mapping/matching.hpp"
-#include "pipeline/mapping/object_frame.hpp"
 
 namespace semexp::pipeline::test {
 
