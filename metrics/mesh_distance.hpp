@@ -1,7 +1,8 @@
 #pragma once
 // Exact point-to-surface distances: a CGAL AABB tree of the triangles of a mesh, queried for the
-// closest point on the surface (point-to-triangle distance). The CGAL code is confined to
-// metrics/cgal/ (it adds -frounding-math to its translation units only).
+// closest point on the surface (point-to-triangle distance), with a uniform grid of the small
+// triangles in front of it for points near the surface (the common case, 5-10x faster). The CGAL
+// code is confined to metrics/cgal/ (it adds -frounding-math to its translation units only).
 //
 // Zero-area triangles are dropped (and counted): they add no surface and make some tools abort.
 // Queries are const and thread safe once constructed; distances(...) runs on several threads.
@@ -31,8 +32,11 @@ class SurfaceDistance {
   SurfaceDistance& operator=(SurfaceDistance&&) noexcept;
   ~SurfaceDistance();
 
-  // Unsigned distance (m) from p_W to the closest point of the surface.
+  // Unsigned distance (m) from p_W to the closest point of the surface (exact: a grid of the
+  // triangles near the point, else CGAL's AABB tree; see mesh_distance_cgal.cpp).
   double distance(const Eigen::Vector3f& p_W) const;
+  // The same from CGAL's AABB tree alone (the reference for tests; slower).
+  double reference_distance(const Eigen::Vector3f& p_W) const;
   // distance() for every point, in order; uses up to `threads` threads (0 = hardware).
   std::vector<double> distances(std::span<const Eigen::Vector3f> points_W,
                                 unsigned threads = 0) const;

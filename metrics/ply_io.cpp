@@ -321,4 +321,34 @@ Status write_ply_ascii(const std::filesystem::path& path, const pipeline::Triang
   return Status::ok();
 }
 
+Status write_ply_binary(const std::filesystem::path& path, const pipeline::TriangleMesh& mesh) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return error(ErrorCode::kIo, path.string() + ": cannot write");
+  const bool colors = mesh.colors.size() == mesh.vertices.size() && !mesh.colors.empty();
+  out << "ply\nformat binary_little_endian 1.0\nelement vertex " << mesh.vertices.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (colors) out << "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  if (!mesh.faces.empty()) {
+    out << "element face " << mesh.faces.size() << "\nproperty list uchar int vertex_indices\n";
+  }
+  out << "end_header\n";
+  std::string buf;
+  buf.reserve(mesh.vertices.size() * 15 + mesh.faces.size() * 13);
+  auto put = [&buf](const void* p, size_t n) { buf.append(static_cast<const char*>(p), n); };
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    put(mesh.vertices[i].data(), 12);
+    if (colors) put(&mesh.colors[i], 3);
+  }
+  for (const auto& f : mesh.faces) {
+    const uint8_t n = 3;
+    put(&n, 1);
+    const int32_t idx[3] = {int32_t(f[0]), int32_t(f[1]), int32_t(f[2])};
+    put(idx, 12);
+  }
+  out.write(buf.data(), std::streamsize(buf.size()));
+  out.close();
+  if (!out) return error(ErrorCode::kIo, path.string() + ": write failed");
+  return Status::ok();
+}
+
 }  // namespace semexp::metrics

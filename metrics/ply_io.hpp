@@ -28,5 +28,7 @@ Result<PlyMesh> read_ply(const std::filesystem::path& path);
 // Writes vertices (with 9 significant digits, so float coordinates round-trip) and faces;
 // colours when present. A mesh without faces is a point cloud.
 Status write_ply_ascii(const std::filesystem::path& path, const pipeline::TriangleMesh& mesh);
+// The same as binary_little_endian (float x, y, z; uchar colours; uchar count, int indices).
+Status write_ply_binary(const std::filesystem::path& path, const pipeline::TriangleMesh& mesh);
 
 }  // namespace semexp::metrics

@@ -36,11 +36,15 @@ PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
                    [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
   points_.resize(n);
   for (size_t k = 0; k < n; ++k) points_[k] = points_W[index_[k]];
-  cells_.reserve(n / 2 + 1);
+  size_t distinct = 0;
+  for (size_t k = 0; k < n; ++k) {
+    distinct += (k == 0 || keys[index_[k]] != keys[index_[k - 1]]) ? 1 : 0;
+  }
+  cells_ = FlatCellMap(distinct);
   for (size_t k = 0; k < n;) {
     size_t e = k + 1;
     while (e < n && keys[index_[e]] == keys[index_[k]]) ++e;
-    cells_.emplace(keys[index_[k]], std::make_pair(uint32_t(k), uint32_t(e)));
+    cells_.insert(keys[index_[k]], uint32_t(k), uint32_t(e));
     k = e;
   }
 }
@@ -53,9 +57,9 @@ void PointGrid::for_each_within(const Eigen::Vector3f& q_W, F&& f) const {
   for (int64_t dx = -1; dx <= 1; ++dx) {
     for (int64_t dy = -1; dy <= 1; ++dy) {
       for (int64_t dz = -1; dz <= 1; ++dz) {
-        const auto it = cells_.find(key(cx + dx, cy + dy, cz + dz));
-        if (it == cells_.end()) continue;
-        for (uint32_t k = it->second.first; k < it->second.second; ++k) {
+        const FlatCellMap::Slot* slot = cells_.find(key(cx + dx, cy + dy, cz + dz));
+        if (slot == nullptr) continue;
+        for (uint32_t k = slot->begin; k < slot->end; ++k) {
           const float d2 = (points_[k] - q_W).squaredNorm();
           if (d2 <= r2 && !f(k, d2)) return;
         }

@@ -9,8 +9,9 @@
 #include <cstdint>
 #include <limits>
 #include <span>
-#include <unordered_map>
 #include <vector>
+
+#include "metrics/flat_cell_map.hpp"
 
 namespace semexp::metrics {
 
@@ -38,7 +39,7 @@ class PointGrid {
   float inv_cell_;
   std::vector<Eigen::Vector3f> points_;  // sorted by cell
   std::vector<uint32_t> index_;          // original index of points_[k]
-  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> cells_;  // key -> [begin, end)
+  FlatCellMap cells_;                    // key -> [begin, end) in points_
 };
 
 }  // namespace semexp::metrics

@@ -20,6 +20,12 @@ TEST(PlyIo, AsciiRoundTripIsExactForFloats) {
   EXPECT_EQ(back->mesh.faces, m.faces);
   EXPECT_EQ(back->mesh.colors, m.colors);
   EXPECT_TRUE(back->face_instance.empty());
+  ASSERT_TRUE(write_ply_binary(dir / "b.ply", m));
+  auto bin = read_ply(dir / "b.ply");
+  ASSERT_TRUE(bin) << bin.status().message();
+  EXPECT_EQ(bin->mesh.vertices, m.vertices);
+  EXPECT_EQ(bin->mesh.faces, m.faces);
+  EXPECT_EQ(bin->mesh.colors, m.colors);
 }
 
 TEST(PlyIo, ReadsTheHouseWithInstanceIds) {
