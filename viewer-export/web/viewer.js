@@ -48,12 +48,12 @@ async function main() {
   for (const layer of data.layers) {
     const blob = document.getElementById(layer.blob);
     if (!blob) throw new Error('missing embedded mesh ' + layer.blob);
-    const gltf = await parseGlb(loader, decodeBase64(blob.textContent));
-    gltf.scene.traverse((o) => {
+    const object = (await parseGlb(loader, decodeBase64(blob.textContent))).scene;
+    object.traverse((o) => {
       if (o.geometry && o.geometry.attributes.position) vertices += o.geometry.attributes.position.count;
     });
-    scene.add(gltf.scene);
-    loaded.push({ layer, object: gltf.scene });
+    scene.add(object);
+    loaded.push({ layer, object });
   }
 
   const kinds = [...new Set(data.layers.map((l) => l.kind))];
@@ -91,6 +91,8 @@ async function main() {
     document.getElementById('legend-max').textContent = data.legend.max.toFixed(2) + ' m';
   }
 
+  function render() { renderer.render(scene, camera); }
+
   function update() {
     for (const { layer, object } of loaded) {
       const atTime = layer.time_index === undefined || layer.time_index === timeIndex;
@@ -99,6 +101,7 @@ async function main() {
     if (data.times_s.length > 0) {
       timeLabel.textContent = `t = ${data.times_s[timeIndex].toFixed(2)} s (${timeIndex + 1} of ${data.times_s.length})`;
     }
+    render();
   }
   update();
 
@@ -121,9 +124,11 @@ async function main() {
     camera.aspect = window.innerWidth / window.innerHeight;
     camera.updateProjectionMatrix();
     renderer.setSize(window.innerWidth, window.innerHeight, false);
+    render();
   });
-  renderer.setAnimationLoop(() => { controls.update(); renderer.render(scene, camera); });
-  renderer.render(scene, camera);
+  // Render on demand (no animation loop): cheap on laptops and in headless test browsers.
+  controls.addEventListener('change', render);
+  render();
 
   document.getElementById('status').textContent =
     `${loaded.length} layers, ${vertices} vertices, ${data.times_s.length} times`;
