@@ -1,8 +1,10 @@
 // Projective integration, the initial free sphere, deltas and their replay (paper IV-A).
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
+#include <numeric>
 #include <string>
 
 #include "pipeline/mapping/map_delta.hpp"
@@ -16,9 +18,12 @@ namespace {
 
 int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
 
-void serialise(const Voxel& v, uint8_t out[8]) {
-  out[0] = uint8_t(uint16_t(v.lo));
-  out[1] = uint8_t(uint16_t(v.lo) >> 8);
+// Delta value layout: log-odds as its step index above the clamping minimum (small numbers:
+// the high byte is almost always 0), range, colour, meta.
+void serialise(const Voxel& v, int16_t min_q, int16_t step, uint8_t out[8]) {
+  const uint16_t code = uint16_t((int(v.lo) - int(min_q)) / int(step));
+  out[0] = uint8_t(code);
+  out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(v.dist);
   out[3] = uint8_t(v.dist >> 8);
   out[4] = v.rgb.r;
@@ -26,13 +31,15 @@ void serialise(const Voxel& v, uint8_t out[8]) {
   out[6] = v.rgb.b;
   out[7] = v.meta;
 }
-Voxel deserialise(const uint8_t in[8]) {
-  Voxel v;
-  v.lo = int16_t(uint16_t(in[0] | in[1] << 8));
+// Returns false when the log-odds code is outside [min_q, max_q].
+bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
+  const int lo = int(min_q) + int(uint16_t(in[0] | in[1] << 8)) * int(step);
+  if (lo > max_q) return false;
+  v.lo = int16_t(lo);
   v.dist = uint16_t(in[2] | in[3] << 8);
   v.rgb = {in[4], in[5], in[6]};
   v.meta = in[7];
-  return v;
+  return true;
 }
 
 // Min/max pyramid of the per-pixel update limits: `lo` is the camera z below which a voxel is
@@ -105,6 +112,8 @@ OccupancyMap::Impl::Impl(const OccupancyMapConfig& c) : config(c) {
   miss_q = quantise_lo(c.log_odds_miss);
   min_q = quantise_lo(c.log_odds_min);
   max_q = quantise_lo(c.log_odds_max);
+  lo_step =
+      int16_t(std::gcd(std::gcd(int(hit_q), -int(miss_q)), std::gcd(-int(min_q), int(max_q))));
   occ_thr_q = c.occupied_threshold / kLogOddsScale;
   free_thr_q = c.free_threshold / kLogOddsScale;
   bounded = !c.bounds.isEmpty();
@@ -129,8 +138,8 @@ void OccupancyMap::Impl::release_slab(Block& b) {
   b.slab = -1;
 }
 
-bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
-                                      const Rgb8* colour) const {
+inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
+                                             const Rgb8* colour) const {
   const Voxel old = v;
   const int lo = std::clamp(int(v.lo) + int(delta), int(min_q), int(max_q));
   v.lo = int16_t(lo);
@@ -193,7 +202,7 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
   const Block& kb = b;
   const uint32_t begin = uint32_t(entries.size());
   entries.push_back({0, b.coarse});
-  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), begin, begin + 1});
+  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), bi, begin, begin + 1});
   refresh_masks(bi);
 }
 
@@ -205,7 +214,7 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   // (then the block keeps the smallest range of its voxels: free space needs no finer one).
   bool same = true, clamped_free = true;
   uint16_t dmin = kNoDist;
-  for (int i = 0; i < kBlockVoxels; ++i) {
+  for (int i = 0; i < kBlockVoxels && (same || clamped_free); ++i) {
     same = same && v[i] == v[0];
     clamped_free = clamped_free && v[i].observed() && v[i].lo == min_q;
     dmin = std::min(dmin, v[i].dist);
@@ -219,10 +228,10 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
     entries.resize(entry_begin);
     if (was_fine || !(c == old)) {
       entries.push_back({0, c});
-      groups.push_back({morton, entry_begin, entry_begin + 1});
+      groups.push_back({morton, bi, entry_begin, entry_begin + 1});
     }
   } else if (entries.size() > entry_begin) {
-    groups.push_back({morton, entry_begin, uint32_t(entries.size())});
+    groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
   }
   refresh_masks(bi);
 }
@@ -271,16 +280,76 @@ void OccupancyMap::Impl::update_frontiers() {
 BackgroundDelta OccupancyMap::Impl::write_delta() {
   std::sort(groups.begin(), groups.end(),
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
-  DeltaWriter w(kBackgroundDeltaKind, version, 8);
+  DeltaWriter w(kBackgroundDeltaKind, version, 8, 10);
   BackgroundDelta out;
   uint8_t buf[8];
+  auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
+    serialise(v, min_q, lo_step, buf);
+    w.add(morton << 10 | sub, buf);
+  };
+  // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
+  // whose voxels all hold the same new value, one entry each: free space converging next to a
+  // surface is uniform and becomes a few entries instead of hundreds.
+  std::array<uint8_t, kBlockVoxels> changed, done;
+  std::vector<std::pair<unsigned, Voxel>> cells;
   for (const DeltaGroup& g : groups) {
-    for (uint32_t i = g.begin; i < g.end; ++i) {
-      const DeltaEntry& e = entries[i];
-      serialise(e.v, buf);
-      w.add(g.morton << 10 | e.sub, buf);
-      out.voxels_changed += e.sub == 0 ? kBlockVoxels : 1;
+    const Block& b = blocks[g.block];
+    if (entries[g.begin].sub == 0) {
+      put(g.morton, 0, entries[g.begin].v);
+      out.voxels_changed += kBlockVoxels;
+      continue;
     }
+    changed.fill(0);
+    done.fill(0);
+    for (uint32_t i = g.begin; i < g.end; ++i) changed[entries[i].sub - 512] = 1;
+    out.voxels_changed += g.end - g.begin;
+    const Voxel* v = fine(b);
+    cells.clear();
+    // The 64 cubes of 2^3: uniform (all 8 voxels equal) and touched (one of them changed).
+    std::array<uint8_t, 64> uni2, any2;
+    std::array<int, 64> first2;
+    for (unsigned gi = 0; gi < 64; ++gi) {
+      const int ox = int(gi & 3) * 2, oy = int((gi >> 2) & 3) * 2, oz = int((gi >> 4) & 3) * 2;
+      const int f = voxel_index(ox, oy, oz);
+      bool u = true, a = false;
+      for (int dz = 0; dz < 2; ++dz)
+        for (int dy = 0; dy < 2; ++dy)
+          for (int dx = 0; dx < 2; ++dx) {
+            const int i = f + voxel_index(dx, dy, dz);
+            u = u && v[i] == v[f];
+            a = a || changed[size_t(i)];
+          }
+      uni2[gi] = u;
+      any2[gi] = a;
+      first2[gi] = f;
+    }
+    // A 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
+    for (unsigned c = 0; c < 8; ++c) {
+      const unsigned bx = (c & 1) * 2, by = ((c >> 1) & 1) * 2, bz = ((c >> 2) & 1) * 2;
+      bool u = true, a = false;
+      const unsigned g0 = bx + 4 * by + 16 * bz;
+      for (unsigned dz = 0; dz < 2; ++dz)
+        for (unsigned dy = 0; dy < 2; ++dy)
+          for (unsigned dx = 0; dx < 2; ++dx) {
+            const unsigned gi = g0 + dx + 4 * dy + 16 * dz;
+            u = u && uni2[gi] && v[first2[gi]] == v[first2[g0]];
+            a = a || any2[gi];
+          }
+      if (!u || !a) continue;
+      for (unsigned dz = 0; dz < 2; ++dz)
+        for (unsigned dy = 0; dy < 2; ++dy)
+          for (unsigned dx = 0; dx < 2; ++dx) uni2[g0 + dx + 4 * dy + 16 * dz] = 2;  // covered
+      for_each_cell_voxel(1 + c, [&](int i) { done[size_t(i)] = 1; });
+      cells.emplace_back(1 + c, v[first2[g0]]);
+    }
+    for (unsigned gi = 0; gi < 64; ++gi) {
+      if (uni2[gi] != 1 || !any2[gi]) continue;
+      for_each_cell_voxel(16 + gi, [&](int i) { done[size_t(i)] = 1; });
+      cells.emplace_back(16 + gi, v[first2[gi]]);
+    }
+    for (int i = 0; i < kBlockVoxels; ++i)
+      if (changed[size_t(i)] && !done[size_t(i)]) cells.emplace_back(512u + unsigned(i), v[i]);
+    for (const auto& [sub, val] : cells) put(g.morton, sub, val);
   }
   out.entries = w.entries();
   out.payload = w.finish();
@@ -402,7 +471,60 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                         step_z = R_CW.col(2) * res;
 
   // Voxel-by-voxel update of one block (the surface band or a partly visible block).
+  // Decides every voxel first, then applies: a block cut by the image border with no surface
+  // hit is deferred (config.defer_border_blocks) without being allocated or refined.
+  struct Decision {
+    int16_t delta;
+    uint16_t dist;
+    int32_t pix;
+  };
+  std::array<Decision, kBlockVoxels> dec;
+  const float near_camera2 = 4.0f * m.block_size * m.block_size;
   auto fine_block = [&](const Eigen::Vector3i& bk) {
+    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
+    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    bool cut = false, hit = false, any = false;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y) {
+        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
+        for (int x = 0; x < 8; ++x, p += step_x) {
+          Decision& d = dec[size_t(voxel_index(x, y, z))];
+          d.delta = 0;
+          const float pz = p.z();
+          if (pz <= 1e-4f) continue;
+          const float iz = 1.0f / pz;
+          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
+          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) {
+            cut = true;
+            continue;
+          }
+          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
+          if (pz < near[pix]) {
+            d.delta = m.miss_q;
+          } else if (pz <= far[pix]) {
+            d.delta = m.hit_q;
+            hit = true;
+          } else {
+            continue;
+          }
+          if (m.bounded) {
+            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+            if (!m.bounds.contains(pw)) {
+              d.delta = 0;
+              continue;
+            }
+          }
+          any = true;
+          d.pix = int32_t(pix);
+          d.dist =
+              (d.delta > 0 || m.config.free_space_distance) ? quantise_dist(p.norm()) : kNoDist;
+        }
+      }
+    if (!any) return;
+    if (cut && !hit && m.config.defer_border_blocks) {
+      const Eigen::Vector3f centre = p0_W + Eigen::Vector3f::Constant(3.5f * res);
+      if ((centre - t_WC).squaredNorm() > near_camera2) return;
+    }
     const uint32_t bi = m.get_or_create(bk);
     Block& b = m.blocks[bi];
     const bool was_fine = b.slab >= 0;
@@ -410,37 +532,13 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     m.expand(b);
     Voxel* vox = m.fine(b);
     const uint32_t begin = uint32_t(m.entries.size());
-    const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
-    const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
-    for (int z = 0; z < 8; ++z)
-      for (int y = 0; y < 8; ++y) {
-        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
-        for (int x = 0; x < 8; ++x, p += step_x) {
-          const float pz = p.z();
-          if (pz <= 1e-4f) continue;
-          const float iz = 1.0f / pz;
-          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
-          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) continue;
-          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
-          int16_t delta;
-          const Rgb8* col = nullptr;
-          if (pz < near[pix]) {
-            delta = m.miss_q;
-          } else if (pz <= far[pix]) {
-            delta = m.hit_q;
-            if (rgb) col = rgb + pix;
-          } else {
-            continue;
-          }
-          if (m.bounded) {
-            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-            if (!m.bounds.contains(pw)) continue;
-          }
-          const int idx = voxel_index(x, y, z);
-          if (m.apply_update(vox[idx], delta, quantise_dist(p.norm()), col))
-            m.entries.push_back({uint16_t(512 + idx), vox[idx]});
-        }
-      }
+    for (int idx = 0; idx < kBlockVoxels; ++idx) {
+      const Decision& d = dec[size_t(idx)];
+      if (d.delta == 0) continue;
+      const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
+      if (m.apply_update(vox[idx], d.delta, d.dist, col))
+        m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+    }
     m.finish_fine_edit(bi, was_fine, old, begin);
   };
 
@@ -453,7 +551,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       const Voxel old = b.coarse;
       const Eigen::Vector3f centre =
           (bk.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.block_size;
-      m.apply_update(b.coarse, m.miss_q, quantise_dist((centre - t_WC).norm()), nullptr);
+      m.apply_update(b.coarse, m.miss_q,
+                     m.config.free_space_distance ? quantise_dist((centre - t_WC).norm()) : kNoDist,
+                     nullptr);
       m.finish_coarse_edit(bi, old);
       return;
     }
@@ -465,7 +565,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
         for (int x = 0; x < 8; ++x, p += step_x) {
           const int idx = voxel_index(x, y, z);
-          if (m.apply_update(vox[idx], m.miss_q, quantise_dist(p.norm()), nullptr))
+          if (m.apply_update(vox[idx], m.miss_q,
+                             m.config.free_space_distance ? quantise_dist(p.norm()) : kNoDist,
+                             nullptr))
             m.entries.push_back({uint16_t(512 + idx), vox[idx]});
         }
       }
@@ -572,9 +674,11 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
   // Check everything before changing the map.
   for (size_t i = 0; i < d.keys.size(); ++i) {
     const uint64_t sub = d.keys[i] & 1023;
-    const Voxel v = deserialise(d.value(i));
+    Voxel v;
     const std::string where = "background delta: entry " + std::to_string(i) + ": ";
-    if (sub != 0 && sub < 512)
+    if (!deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v))
+      return error(ErrorCode::kCorrupt, where + "log-odds code outside the clamping range");
+    if (sub != 0 && !for_each_cell_voxel(unsigned(sub), [](int) {}))
       return error(ErrorCode::kCorrupt, where + "bad cell index " + std::to_string(sub));
     if ((d.keys[i] >> 10) >> (3 * kBlockCoordBits) != 0)
       return error(ErrorCode::kCorrupt, where + "block key out of range");
@@ -597,13 +701,15 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       b.stamp = m.stamp;
       touched.push_back(bi);
     }
-    const Voxel v = deserialise(d.value(i));
+    Voxel v;
+    deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v);
     if (sub == 0) {
       m.release_slab(b);
       b.coarse = v;
     } else {
       m.expand(b);
-      m.fine(b)[sub - 512] = v;
+      Voxel* vox = m.fine(b);
+      for_each_cell_voxel(unsigned(sub), [&](int j) { vox[j] = v; });
     }
   }
   for (uint32_t bi : touched) m.refresh_masks(bi);

@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 
 #include "foxglove/RawImage.pb.h"
@@ -54,9 +55,11 @@ TEST(LogReader, RefusesANewerMajorVersionSayingSo) {
   auto r = LogReader::open(path);
   ASSERT_FALSE(r.is_ok());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
+  // The reader names the file as it was given.
   EXPECT_EQ(r.status().message(),
-            "run.mcap: log format semexp/2 is newer than this semexp reads (up to semexp/1); "
-            "upgrade semexp");
+            path +
+                ": log format semexp/2 is newer than this semexp reads (up to semexp/1); "
+                "upgrade semexp");
 }
 
 TEST(LogReader, ReadsOlderVersionsAndRefusesOtherProfiles) {
@@ -125,7 +128,7 @@ std::unique_ptr<pb::Message> decode_generated(const mcap::MessageView& v) {
   return m;
 }
 
-TEST(FixtureV1, CommittedFileDecodesToTheExpectedValues) {
+TEST(LogFixtureV1, CommittedFileDecodesToTheExpectedValues) {
   auto reader = LogReader::open(testing::kFixtureV1Path);
   ASSERT_TRUE(reader.is_ok()) << reader.status().message();
   EXPECT_EQ(reader->profile(), "semexp/1");
@@ -190,7 +193,7 @@ TEST(FixtureV1, CommittedFileDecodesToTheExpectedValues) {
   EXPECT_EQ(counts, expected_counts);
 }
 
-TEST(FixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
+TEST(LogFixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
   const auto expected = testing::fixture_v1_messages();
   const auto compare = [&](const std::string& path) {
     auto reader = LogReader::open(path);
@@ -224,17 +227,14 @@ TEST(FixtureV1, CommittedMessagesEqualTheGeneratorsAndRegenerateOnlyWhenAsked) {
 
 // Every field of every schema stored in the v1 fixture still exists in today's schema with the
 // same number, type and label (today's may add fields): old logs keep their meaning.
-TEST(FixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
+TEST(LogFixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
   auto reader = mcap::Reader::open(testing::kFixtureV1Path);
   ASSERT_TRUE(reader.is_ok());
   ASSERT_GE(reader->schemas().size(), 12u);
   int fields = 0;
-  for (const auto& [id, schema] : reader->schemas()) {
-    pb::FileDescriptorSet set;
-    ASSERT_TRUE(set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size())));
-    for (const auto& file : set.file()) {
-      for (const auto& message : file.message_type()) {
-        const std::string name = file.package() + "." + message.name();
+  // Top-level and nested message types alike.
+  std::function<void(const pb::DescriptorProto&, const std::string&)> check =
+      [&](const pb::DescriptorProto& message, const std::string& name) {
         const pb::Descriptor* today =
             pb::DescriptorPool::generated_pool()->FindMessageTypeByName(name);
         ASSERT_NE(today, nullptr) << name;
@@ -248,6 +248,14 @@ TEST(FixtureV1, TodaysSchemasAreCompatibleWithTheFixtureSchemas) {
               << name << "." << f.name();
           ++fields;
         }
+        for (const auto& nested : message.nested_type()) check(nested, name + "." + nested.name());
+      };
+  for (const auto& [id, schema] : reader->schemas()) {
+    pb::FileDescriptorSet set;
+    ASSERT_TRUE(set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size())));
+    for (const auto& file : set.file()) {
+      for (const auto& message : file.message_type()) {
+        check(message, file.package() + "." + message.name());
       }
     }
   }
