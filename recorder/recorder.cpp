@@ -55,6 +55,9 @@ Result<pipeline::IntegrateOutput> Recorder::add_frame(uint64_t time_ns, pipeline
   }
   replay::quantize_in_place(input.frame.depth);
   if (Status s = schedule_->write_frame(time_ns, input, T_WB, gt_ids); !s) return s;
+  // The pose as replay will decode it from what was just written (the encoding is not
+  // idempotent in the last bit, so it is applied once, to the original).
+  input.frame.T_WC = replay::logged_pose(input.frame.T_WC);
   const uint64_t before = pipeline_->map_version();
   const uint64_t t0 = now_ns();
   auto out = pipeline_->integrate(input);

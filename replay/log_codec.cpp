@@ -106,6 +106,24 @@ void quantize_in_place(Image<float>& depth) {
   depth = dequantize_depth_mm(mm.data(), depth.width, depth.height);
 }
 
+namespace {
+
+Eigen::Isometry3f pose_from(const foxglove::Vector3& t, const foxglove::Quaternion& r) {
+  const Eigen::Quaterniond q(r.w(), r.x(), r.y(), r.z());
+  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+  T.linear() = q.normalized().toRotationMatrix().cast<float>();
+  T.translation() = Eigen::Vector3d(t.x(), t.y(), t.z()).cast<float>();
+  return T;
+}
+
+}  // namespace
+
+Eigen::Isometry3f logged_pose(const Eigen::Isometry3f& T) {
+  const auto tf = log::make_frame_transform(0, log::kFrameWorld, log::kFrameCamera,
+                                            vec(T.translation()), quat(T.linear()));
+  return pose_from(tf.translation(), tf.rotation());
+}
+
 semexp::PipelineEvent ScheduleWriter::event(semexp::PipelineEvent::Call call,
                                             const CallTimings& timings) {
   semexp::PipelineEvent e;
@@ -400,13 +418,7 @@ Result<pipeline::FrameInput> decode_frame(const log::LogReader& r, const Group& 
     in.frame.rgb = Image<pipeline::Rgb8>(w, h);
     std::memcpy(in.frame.rgb.data.data(), c.data().data(), c.data().size());
   }
-  const auto& tf = *g.T_WC;
-  const Eigen::Quaterniond q(tf.rotation().w(), tf.rotation().x(), tf.rotation().y(),
-                             tf.rotation().z());
-  in.frame.T_WC.linear() = q.toRotationMatrix().cast<float>();
-  in.frame.T_WC.translation() =
-      Eigen::Vector3d(tf.translation().x(), tf.translation().y(), tf.translation().z())
-          .cast<float>();
+  in.frame.T_WC = pose_from(g.T_WC->translation(), g.T_WC->rotation());
   if (g.segmentation) {
     const auto& seg = *g.segmentation;
     if (int(seg.width()) != w || int(seg.height()) != h) {
@@ -476,7 +488,9 @@ Status ScheduleReader::read(uint64_t until_ns,
         call.frame = std::move(*in);
       }
       for (const auto& d : group.deltas) {
-        if (e.call() != semexp::PipelineEvent::CALL_PLAN && d.frame_index() == e.frame_index()) {
+        // A call's deltas carry the map version it produced.
+        if (e.call() != semexp::PipelineEvent::CALL_PLAN &&
+            d.map_version() == e.map_version_after()) {
           call.deltas.push_back(d);
         }
       }

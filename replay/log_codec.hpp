@@ -37,6 +37,9 @@ std::vector<uint16_t> quantize_depth_mm(const pipeline::Image<float>& depth);
 pipeline::Image<float> dequantize_depth_mm(const uint16_t* mm, int width, int height);
 // Rounds a depth image through the log's quantisation in place.
 void quantize_in_place(pipeline::Image<float>& depth);
+// A pose as replay reads it back from /tf (translation and unit quaternion in double, then
+// float): the recorder integrates this, not the original, so replay sees the same bits.
+Eigen::Isometry3f logged_pose(const Eigen::Isometry3f& T);
 
 // Wall-clock timings the recorder measured around a call (never part of a comparison).
 struct CallTimings {

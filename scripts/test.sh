@@ -20,7 +20,7 @@ echo "== format check"
 git ls-files '*.cpp' '*.hpp' '*.h' '*.cc' | xargs -r clang-format --dry-run -Werror
 
 echo "== release build (-Werror) and tests"
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSEMEXP_WERROR=ON >/dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DSEMEXP_WERROR=ON -DSEMEXP_BUILD_BENCH=OFF >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 
