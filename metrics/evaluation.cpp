@@ -233,6 +233,14 @@ Result<Evaluator> Evaluator::create(GroundTruth gt, EvaluationConfig config) {
       bg_faces.push_back(uint32_t(f));
     }
   }
+  // Bound the number of surface samples before drawing them (a huge mesh or density).
+  if (impl->full->area() * c.sample_density_per_m2 > 5e7) {
+    return error(
+        ErrorCode::kInvalidArgument,
+        "metrics config: sample_density_per_m2: " + std::to_string(c.sample_density_per_m2) +
+            " per m^2 on " + std::to_string(impl->full->area()) +
+            " m^2 of ground truth exceeds 5e7 samples");
+  }
   impl->bg_vertices = face_vertices(g.mesh, bg_faces);
   impl->bg_samples = sample_surface(g.mesh, bg_faces, c.sample_density_per_m2, c.sample_seed);
   for (uint32_t f : bg_faces) {

@@ -4,11 +4,17 @@
 // costs about one cache miss, where std::unordered_map's nodes cost two or more, and a grid
 // query makes 27 or more lookups. Immutable after construction; lookups are thread safe.
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <utility>
 #include <vector>
 
 namespace semexp::metrics {
+
+// floor(v) as a cell coordinate, clamped so that the conversion is defined for any finite v
+// (cells beyond +-2^40 alias in the keys, which only adds candidates).
+inline int64_t cell_coord(float v) { return int64_t(std::clamp(std::floor(v), -1.0e12f, 1.0e12f)); }
 
 class FlatCellMap {
  public:

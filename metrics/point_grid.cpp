@@ -27,8 +27,8 @@ PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
   const size_t n = points_W.size();
   std::vector<uint64_t> keys(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f c = (points_W[i] * inv_cell_).array().floor();
-    keys[i] = key(int64_t(c.x()), int64_t(c.y()), int64_t(c.z()));
+    const Eigen::Vector3f c = points_W[i] * inv_cell_;
+    keys[i] = key(cell_coord(c.x()), cell_coord(c.y()), cell_coord(c.z()));
   }
   index_.resize(n);
   std::iota(index_.begin(), index_.end(), 0u);
@@ -51,8 +51,8 @@ PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
 
 template <typename F>
 void PointGrid::for_each_within(const Eigen::Vector3f& q_W, F&& f) const {
-  const Eigen::Vector3f c = (q_W * inv_cell_).array().floor();
-  const int64_t cx = int64_t(c.x()), cy = int64_t(c.y()), cz = int64_t(c.z());
+  const Eigen::Vector3f c = q_W * inv_cell_;
+  const int64_t cx = cell_coord(c.x()), cy = cell_coord(c.y()), cz = cell_coord(c.z());
   const float r2 = radius_ * radius_;
   for (int64_t dx = -1; dx <= 1; ++dx) {
     for (int64_t dy = -1; dy <= 1; ++dy) {

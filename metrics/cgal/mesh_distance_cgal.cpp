@@ -145,8 +145,8 @@ struct SurfaceDistance::Impl {
   // Scans the rings of `level` around p, lowering `best` (squared); true when exact.
   bool scan_level(const Level& level, int64_t max_ring, const Eigen::Vector3d& p,
                   const Eigen::Vector3f& p_W, double& best) const {
-    const Eigen::Vector3f cf = (p_W * level.inv_cell).array().floor();
-    const int64_t cx = int64_t(cf.x()), cy = int64_t(cf.y()), cz = int64_t(cf.z());
+    const Eigen::Vector3f cf = p_W * level.inv_cell;
+    const int64_t cx = cell_coord(cf.x()), cy = cell_coord(cf.y()), cz = cell_coord(cf.z());
     // Distance from p to the box of cell i along one axis.
     const double c = double(level.cell);
     auto axis_gap = [c](double q, int64_t i) {
@@ -250,8 +250,8 @@ Result<SurfaceDistance> SurfaceDistance::build(const pipeline::TriangleMesh& mes
     std::vector<std::pair<uint64_t, uint32_t>> order(m.tris.size());
     for (size_t i = 0; i < m.tris.size(); ++i) {
       const auto& t = m.tris[i];
-      const Eigen::Vector3f c = ((t[0] + t[1] + t[2]) * (1.0f / (3.0f * cell))).array().floor();
-      order[i] = {cell_key(int64_t(c.x()), int64_t(c.y()), int64_t(c.z())), uint32_t(i)};
+      const Eigen::Vector3f c = (t[0] + t[1] + t[2]) * (1.0f / (3.0f * cell));
+      order[i] = {cell_key(cell_coord(c.x()), cell_coord(c.y()), cell_coord(c.z())), uint32_t(i)};
     }
     std::sort(order.begin(), order.end());
     std::vector<std::array<Eigen::Vector3f, 3>> sorted(m.tris.size());
@@ -263,10 +263,13 @@ Result<SurfaceDistance> SurfaceDistance::build(const pipeline::TriangleMesh& mes
   small.reserve(m.tris.size());
   for (size_t i = 0; i < m.tris.size(); ++i) {
     const auto& t = m.tris[i];
-    const Eigen::Vector3f lo = (t[0].cwiseMin(t[1]).cwiseMin(t[2]) / cell).array().floor();
-    const Eigen::Vector3f hi = (t[0].cwiseMax(t[1]).cwiseMax(t[2]) / cell).array().floor();
-    const Eigen::Vector3f n = hi - lo + Eigen::Vector3f::Ones();
-    if (double(n.x()) * double(n.y()) * double(n.z()) > kMaxCellsPerTriangle) {
+    const Eigen::Vector3f lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]) / cell;
+    const Eigen::Vector3f hi = t[0].cwiseMax(t[1]).cwiseMax(t[2]) / cell;
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+      cells *= double(cell_coord(hi[a]) - cell_coord(lo[a]) + 1);
+    }
+    if (cells > kMaxCellsPerTriangle) {
       m.big.emplace_back(to_point(t[0]), to_point(t[1]), to_point(t[2]));
     } else {
       small.push_back(uint32_t(i));
@@ -281,13 +284,11 @@ Result<SurfaceDistance> SurfaceDistance::build(const pipeline::TriangleMesh& mes
     pairs.reserve(small.size() * (l == 0 ? 4 : 2));
     for (uint32_t i : small) {
       const auto& t = m.tris[i];
-      const Eigen::Vector3f lo =
-          (t[0].cwiseMin(t[1]).cwiseMin(t[2]) * level.inv_cell).array().floor();
-      const Eigen::Vector3f hi =
-          (t[0].cwiseMax(t[1]).cwiseMax(t[2]) * level.inv_cell).array().floor();
-      for (auto x = int64_t(lo.x()); x <= int64_t(hi.x()); ++x) {
-        for (auto y = int64_t(lo.y()); y <= int64_t(hi.y()); ++y) {
-          for (auto z = int64_t(lo.z()); z <= int64_t(hi.z()); ++z) {
+      const Eigen::Vector3f lo = t[0].cwiseMin(t[1]).cwiseMin(t[2]) * level.inv_cell;
+      const Eigen::Vector3f hi = t[0].cwiseMax(t[1]).cwiseMax(t[2]) * level.inv_cell;
+      for (int64_t x = cell_coord(lo.x()); x <= cell_coord(hi.x()); ++x) {
+        for (int64_t y = cell_coord(lo.y()); y <= cell_coord(hi.y()); ++y) {
+          for (int64_t z = cell_coord(lo.z()); z <= cell_coord(hi.z()); ++z) {
             pairs.emplace_back(cell_key(x, y, z), i);
           }
         }
@@ -340,8 +341,8 @@ std::vector<double> SurfaceDistance::distances(std::span<const Eigen::Vector3f> 
   // triangles, which are in cache (random order is memory bound, about 4x slower).
   std::vector<std::pair<uint64_t, uint32_t>> order(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f c = (points_W[i] * impl_->levels[0].inv_cell).array().floor();
-    order[i] = {cell_key(int64_t(c.x()), int64_t(c.y()), int64_t(c.z())), uint32_t(i)};
+    const Eigen::Vector3f c = points_W[i] * impl_->levels[0].inv_cell;
+    order[i] = {cell_key(cell_coord(c.x()), cell_coord(c.y()), cell_coord(c.z())), uint32_t(i)};
   }
   std::sort(order.begin(), order.end());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());

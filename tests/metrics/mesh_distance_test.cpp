@@ -5,6 +5,7 @@
 #include <random>
 
 #include "metrics/ply_io.hpp"
+#include "metrics/point_grid.hpp"
 
 namespace semexp::metrics {
 namespace {
@@ -56,6 +57,27 @@ TEST(SurfaceDistance, SingleTriangleRegions) {
   EXPECT_NEAR(s->distance({3, 0, 4}), std::sqrt(4.0 + 16.0), 1e-6);  // vertex b
   EXPECT_EQ(s->triangle_count(), 1u);
   EXPECT_NEAR(s->area(), 0.5, 1e-12);
+}
+
+}  // namespace
+}  // namespace semexp::metrics
+
+namespace semexp::metrics {
+namespace {
+
+TEST(SurfaceDistance, HugeCoordinatesStayDefined) {
+  // Cell coordinates are clamped before the integer conversion: no undefined behaviour, and
+  // the far fallback still answers exactly.
+  pipeline::TriangleMesh t;
+  t.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1e30f, 1e30f, 0}, {-1e30f, 1e30f, 0}};
+  t.faces = {{0, 1, 2}, {0, 3, 4}};
+  auto s = SurfaceDistance::build(t, "huge");
+  ASSERT_TRUE(s);
+  EXPECT_NEAR(s->distance({0.2f, 0.2f, 0.5f}), 0.5, 1e-6);
+  EXPECT_NEAR(s->distance({0.0f, 1e20f, 3.0f}), 3.0, 1e-3);
+  const PointGrid grid(t.vertices, 0.05f);
+  EXPECT_TRUE(grid.any_within({1e30f, 1e30f, 0}));
+  EXPECT_FALSE(grid.any_within({5e29f, 1e30f, 0}));
 }
 
 }  // namespace
