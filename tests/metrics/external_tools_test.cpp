@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <random>
 
 #include "metrics/evaluation.hpp"
@@ -316,33 +317,28 @@ Case house_case() {
   return c;
 }
 
-// Both cases with every tool's answer, computed once for the tests below.
-const std::vector<Case>& cases() {
-  static const std::vector<Case> all = [] {
-    std::vector<Case> cs = {sphere_case(), house_case()};
-    const auto scratch = test::scratch_dir("tools");
-    std::vector<fs::path> dirs;
-    for (size_t k = 0; k < cs.size(); ++k) {
-      auto& c = cs[k];
-      if (c.gt.faces.empty()) continue;
+// Case k (0: sphere, 1: house piece) with every tool's answer, computed once per process.
+const Case& get_case(int k) {
+  static std::optional<Case> cached[2];
+  if (!cached[k]) {
+    Case c = k == 0 ? sphere_case() : house_case();
+    if (!c.gt.faces.empty()) {
       auto surface = SurfaceDistance::build(c.gt, "case " + std::to_string(k));
       EXPECT_TRUE(surface);
       c.ours = surface->distances(c.cloud);
-      const auto dir = scratch / std::to_string(k);
-      fs::create_directories(dir);
+      const auto dir = test::scratch_dir("tools" + std::to_string(k));
       c.cloudcompare = cloudcompare_c2m(dir, c.gt, c.cloud);
       write_open3d_case(dir, c.gt, c.cloud, c.gt.vertices);
-      dirs.push_back(dir);
+      const auto o3d = run_open3d(dir, {dir});
+      if (!o3d.empty()) c.open3d = o3d[0];
     }
-    const auto o3d = run_open3d(scratch, dirs);
-    for (size_t k = 0; k < cs.size() && k < o3d.size(); ++k) cs[k].open3d = o3d[k];
-    return cs;
-  }();
-  return all;
+    cached[k] = std::move(c);
+  }
+  return *cached[k];
 }
 
 TEST(ExternalTools, SphereAgainstCloudCompareAndOpen3d) {
-  const Case& c = cases()[0];
+  const Case& c = get_case(0);
   ASSERT_FALSE(c.gt.faces.empty());
   compare_reference(c.ours, c.gt, c.cloud, 300);
   compare_distances(c.ours, c.cloudcompare, "CloudCompare", c.gt, c.cloud, 0);
@@ -355,7 +351,7 @@ TEST(ExternalTools, SphereAgainstCloudCompareAndOpen3d) {
 }
 
 TEST(ExternalTools, HousePieceAgainstCloudCompareAndOpen3d) {
-  const Case& c = cases()[1];
+  const Case& c = get_case(1);
   ASSERT_FALSE(c.gt.faces.empty());
   compare_reference(c.ours, c.gt, c.cloud, 200);
   compare_distances(c.ours, c.cloudcompare, "CloudCompare", c.gt, c.cloud, 0);

@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "tests/metrics/tool_util.hpp"
+
 namespace semexp::metrics {
 namespace {
 
@@ -81,8 +83,7 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
 
 TEST(MetricsFile, FilesAndDiscovery) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(SEMEXP_BINARY_DIR) / "test_metrics_files";
-  fs::remove_all(dir);
+  const fs::path dir = test::scratch_dir("metrics_files");
   fs::create_directories(dir / "b" / "run2");
   fs::create_directories(dir / "a");
   ASSERT_TRUE(write_metrics_file(dir / "b" / "run2" / "metrics.json", sample_run()));

@@ -2,6 +2,8 @@
 // Helpers for tests that run external tools (CloudCompare, Open3D's Python, Chromium): find
 // them and run them. A missing tool is a test failure with a clear message, never a skip.
 
+#include <unistd.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -46,9 +48,10 @@ inline std::string read_text(const std::filesystem::path& p) {
   return ss.str();
 }
 
-// A fresh scratch directory below the build tree.
+// A fresh scratch directory below the build tree, per process (ctest runs tests in parallel).
 inline std::filesystem::path scratch_dir(const std::string& name) {
-  const auto dir = std::filesystem::path(SEMEXP_BINARY_DIR) / "test_scratch" / name;
+  const auto dir = std::filesystem::path(SEMEXP_BINARY_DIR) / "test_scratch" /
+                   (name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
