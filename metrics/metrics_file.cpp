@@ -43,6 +43,22 @@ double RunMetrics::final_value(const std::string& key) const {
   return kNaN;
 }
 
+RunMetrics make_run_metrics(RunInfo run,
+                            std::span<const std::pair<double, SnapshotMetrics>> snapshots) {
+  RunMetrics m;
+  m.run = std::move(run);
+  for (const auto& [t, snap] : snapshots) {
+    const auto row = snap.values();
+    m.series.append(t, row);
+  }
+  if (!snapshots.empty()) {
+    m.final_values = snapshots.back().second.values();
+  } else {
+    for (const char* k : kRequiredFinalKeys) m.final_values.emplace_back(k, kNaN);
+  }
+  return m;
+}
+
 std::string to_metrics_json(const RunMetrics& m) {
   nlohmann::ordered_json run = nlohmann::ordered_json::object();
   run["scene"] = m.run.scene;

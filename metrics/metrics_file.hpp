@@ -37,12 +37,14 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
 #include "common/result.hpp"
+#include "metrics/evaluation.hpp"
 #include "metrics/series.hpp"
 
 namespace semexp::metrics {
@@ -72,6 +74,12 @@ struct RunMetrics {
 
   double final_value(const std::string& key) const;  // NaN when absent
 };
+
+// A run's metrics file from its snapshots (time since start in s, values): `final` is the last
+// snapshot's values (SnapshotMetrics::values, the nine required keys first), `series` all of
+// them. This is what the metrics verb writes after evaluating the map every --every seconds.
+RunMetrics make_run_metrics(RunInfo run,
+                            std::span<const std::pair<double, SnapshotMetrics>> snapshots);
 
 // Serialises to the schema above (pretty-printed, keys of `final` in the given order).
 std::string to_metrics_json(const RunMetrics& m);

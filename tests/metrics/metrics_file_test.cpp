@@ -45,6 +45,25 @@ TEST(MetricsFile, RoundTrip) {
   EXPECT_NE(text.find("\"schema\": \"semexp.metrics/1\""), std::string::npos);
 }
 
+TEST(MetricsFile, FromSnapshots) {
+  SnapshotMetrics a, b;
+  a.objects_found = 0.0;
+  a.objects_total = 4;
+  b.objects_found = 0.5;
+  b.objects_total = 4;
+  b.accuracy_bg_m = 0.012;
+  const std::vector<std::pair<double, SnapshotMetrics>> snaps = {{0.0, a}, {2.0, b}};
+  const RunMetrics m = make_run_metrics({"house", "semantic", 1, "{}", "v", "00", ""}, snaps);
+  EXPECT_EQ(m.final_values[0].first, "explored_volume_m3");
+  EXPECT_DOUBLE_EQ(m.final_value("objects_found"), 0.5);
+  EXPECT_DOUBLE_EQ(m.final_value("accuracy_bg_m"), 0.012);
+  EXPECT_EQ(m.series.time_s, (std::vector<double>{0.0, 2.0}));
+  EXPECT_TRUE(std::isnan(m.series.values.at("accuracy_bg_m")[0]));
+  auto back = parse_metrics_json(to_metrics_json(m), "m.json");
+  ASSERT_TRUE(back) << back.status().message();
+  EXPECT_DOUBLE_EQ(back->series.values.at("objects_found")[1], 0.5);
+}
+
 TEST(MetricsFile, NonJsonConfigIsKeptAsText) {
   RunMetrics m = sample_run();
   m.run.config = "planner:\n  n: 20\n";
