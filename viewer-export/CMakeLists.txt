@@ -10,11 +10,10 @@ semexp_module(NAME semexp_viewer_export
 set(SEMEXP_VIEWER_WEB ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(SEMEXP_VIEWER_TEMPLATE_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/viewer_page_template.cpp)
 find_program(SEMEXP_NODE_EXECUTABLE NAMES node nodejs)
+# Only files in the repository: a missing node_modules must reach bundle.mjs, which says how to
+# install it, rather than make's "no rule to make target". A new three comes with a new lock.
 set(web_deps ${SEMEXP_VIEWER_WEB}/bundle.mjs ${SEMEXP_VIEWER_WEB}/viewer.html
              ${SEMEXP_VIEWER_WEB}/viewer.js ${SEMEXP_VIEWER_WEB}/package-lock.json)
-if(EXISTS ${SEMEXP_VIEWER_WEB}/node_modules/three/package.json)
-  list(APPEND web_deps ${SEMEXP_VIEWER_WEB}/node_modules/three/package.json)
-endif()
 if(SEMEXP_NODE_EXECUTABLE)
   set(bundle_command ${SEMEXP_NODE_EXECUTABLE} ${SEMEXP_VIEWER_WEB}/bundle.mjs ${SEMEXP_VIEWER_WEB}
                      ${SEMEXP_VIEWER_TEMPLATE_CPP})

@@ -1,9 +1,13 @@
 #pragma once
 // export_all(): every layer of every snapshot (background, objects, path, candidates, ground
 // truth, OctoMap) into files of the chosen formats, a manifest.json describing each file and
-// the offline viewer page index.html. Usage:
-//   ExportInput in;  in.snapshots.push_back(snapshot_at(t));  // the replay glue fills these
+// the offline viewer page index.html. Usage (the replay glue fills one snapshot per time):
+//   ExportInput in;  in.snapshots.push_back(snapshot);  in.ground_truth = ...;
 //   Result<Manifest> m = export_all(in, ExportOptions{}, "out");
+// File names: background_t<ms>ms, object_<id:06>_<class>_t<ms>ms, path_t<ms>ms,
+// candidates_t<ms>ms, gt_<index:03>_<name>, background_map_t<ms>ms(.ot, _color.ot, .bt), with
+// .glb / .ply (binary) / .ascii.ply / .obj; index.html and manifest.json.
+// Not thread safe with another export into the same folder.
 // Output names are built only from sanitised strings and checked to stay inside `out_dir`.
 
 #include <cstdint>

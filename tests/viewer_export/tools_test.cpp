@@ -9,6 +9,8 @@
 #include <regex>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "tests/viewer_export/image_check.hpp"
 #include "tests/viewer_export/test_support.hpp"
 #include "viewer-export/export.hpp"
@@ -24,7 +26,8 @@ using nlohmann::json;
 class ExportedHouse : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(test::fresh_dir("tools_house"));
+    // ctest runs each test in its own process, maybe in parallel: one folder per process.
+    dir_ = new fs::path(test::fresh_dir("tools_house_" + std::to_string(getpid())));
     ExportInput in;
     in.title = "aws small house";
     const TriangleMesh house = test::load_house();
