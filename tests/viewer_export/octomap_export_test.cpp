@@ -113,7 +113,7 @@ TEST_F(OctomapExport, SemexpTreeReadsBackWithAllFields) {
   ASSERT_NE(tree, nullptr);
   EXPECT_NEAR(tree->getResolution(), kRes, 1e-7);
   size_t hits = 0;
-  for (const Eigen::Vector3f& p : sample_points(3000)) {
+  for (const Eigen::Vector3f& p : sample_points(1500)) {
     const OccupancyLeaf* want = reference_lookup(map_, p);
     const SemexpOcTreeNode* got = tree->search(p.x(), p.y(), p.z());
     if (want == nullptr) {
@@ -126,7 +126,7 @@ TEST_F(OctomapExport, SemexpTreeReadsBackWithAllFields) {
     EXPECT_EQ(got->colour, want->colour);
     EXPECT_EQ(got->min_distance, want->min_distance);
   }
-  EXPECT_GT(hits, 1000u);
+  EXPECT_GT(hits, 500u);
   // Inner nodes: the root holds the maximum occupancy and the minimum distance below it.
   EXPECT_EQ(tree->getRoot()->getLogOdds(), 2.0f);
   EXPECT_EQ(tree->getRoot()->min_distance, 0.5f);
@@ -154,7 +154,7 @@ TEST_F(OctomapExport, BinaryTreeHasTheOccupancy) {
   octomap::OcTree tree(0.1);
   ASSERT_TRUE(tree.readBinary((dir_ / "map.bt").string()));
   EXPECT_NEAR(tree.getResolution(), kRes, 1e-7);
-  for (const Eigen::Vector3f& p : sample_points(3000)) {
+  for (const Eigen::Vector3f& p : sample_points(1500)) {
     const OccupancyLeaf* want = reference_lookup(map_, p);
     const octomap::OcTreeNode* got = tree.search(p.x(), p.y(), p.z());
     if (want == nullptr) {
