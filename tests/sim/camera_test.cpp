@@ -61,22 +61,35 @@ TEST(Camera, BoxRoomDepthMatchesClosedForm) {
       ASSERT_EQ(f.width, 320);
       ASSERT_EQ(f.depth.size(), size_t(320 * 240));
       const Eigen::Isometry3d Td = T.cast<double>();
-      int checked = 0;
+      // Count failures instead of asserting per pixel (gtest macros per pixel are slow under
+      // the sanitizers); report the worst pixel.
+      int checked = 0, bad = 0;
+      double worst = 0;
+      int worst_x = -1, worst_y = -1;
       for (int y = 0; y < c.height; ++y) {
         for (int x = 0; x < c.width; ++x) {
           const size_t i = size_t(y) * c.width + x;
           const double z = analytic_depth(c, Td, x, y, lo.cast<double>(), hi.cast<double>());
-          ASSERT_EQ(f.instance[i], 1u) << x << "," << y;
-          if (z < c.d_min || z > c.d_max) {
-            EXPECT_EQ(f.valid[i], 0);
-            EXPECT_EQ(f.depth[i], 0.0f);
+          if (f.instance[i] != 1u) {
+            ++bad;
             continue;
           }
-          ASSERT_EQ(f.valid[i], 1) << x << "," << y;
-          ASSERT_NEAR(f.depth[i], z, 1e-4) << "pixel " << x << "," << y << " packet " << packet;
+          if (z < c.d_min || z > c.d_max) {
+            bad += f.valid[i] != 0 || f.depth[i] != 0.0f;
+            continue;
+          }
+          const double err = f.valid[i] ? std::fabs(double(f.depth[i]) - z) : 1e9;
+          if (err > worst) {
+            worst = err;
+            worst_x = x;
+            worst_y = y;
+          }
+          bad += err > 1e-4;
           ++checked;
         }
       }
+      EXPECT_EQ(bad, 0) << "packet " << packet << ": worst error " << worst << " m at pixel "
+                        << worst_x << "," << worst_y;
       EXPECT_GT(checked, 70000);
     }
   }
@@ -138,7 +151,7 @@ TEST(Camera, TriangleMaskMatchesProjectedSilhouette) {
   auto edge = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& p) {
     return ((b - a).x() * (p - a).y() - (b - a).y() * (p - a).x()) / (b - a).norm();
   };
-  int inside = 0, compared = 0;
+  int inside = 0, compared = 0, wrong = 0;
   for (int y = 0; y < c.height; ++y) {
     for (int x = 0; x < c.width; ++x) {
       const Eigen::Vector2d p(x, y);
@@ -148,9 +161,12 @@ TEST(Camera, TriangleMaskMatchesProjectedSilhouette) {
       const bool in = (e0 > 0 && e1 > 0 && e2 > 0) || (e0 < 0 && e1 < 0 && e2 < 0);
       inside += in;
       ++compared;
-      ASSERT_EQ(f.instance[size_t(y) * c.width + x], in ? 2u : 1u) << x << "," << y;
+      if (f.instance[size_t(y) * c.width + x] != (in ? 2u : 1u)) {
+        if (wrong++ == 0) ADD_FAILURE() << "first wrong pixel " << x << "," << y;
+      }
     }
   }
+  EXPECT_EQ(wrong, 0);
   EXPECT_GT(inside, 1000);
   EXPECT_GT(compared, 76000);
 }
