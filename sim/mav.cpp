@@ -86,17 +86,27 @@ StepResult Mav::step(float dt, const Camera* world) {
     const Waypoint& wp = path_[next_];
     const Eigen::Vector3f to = wp.position - state_.position;
     const float dist = to.norm();
-    // The speed allowed at the waypoint: zero at the last one, else reduced by the turn.
+    // The speed allowed at the waypoint: zero at the last one, else what lets the velocity
+    // turn by the corner angle theta within about pass_radius of the corner. Turning takes
+    // t = 2 v sin(theta / 2) / a_max, cutting the corner by about v t / 4, so
+    // v <= sqrt(2 a_max pass_radius / sin(theta / 2)); half of that radius is kept as margin for
+    // the approach, which still brakes when the waypoint is passed.
     float v_at = 0.0f;
     if (next_ + 1 < path_.size()) {
       const Eigen::Vector3f out = path_[next_ + 1].position - wp.position;
       if (dist > 1e-6f && out.norm() > 1e-6f) {
-        v_at = c.v_max * std::max(0.0f, to.dot(out) / (dist * out.norm()));
+        const float cos_theta = std::clamp(to.dot(out) / (dist * out.norm()), -1.0f, 1.0f);
+        const float sin_half = std::sqrt(0.5f * (1.0f - cos_theta));
+        v_at = sin_half < 1e-6f ? c.v_max
+                                : std::min(c.v_max, std::sqrt(c.a_max * c.pass_radius / sin_half));
       }
     }
     // Braking profile with the remaining distance, and never overshoot within one step.
     float speed = std::min(c.v_max, std::sqrt(v_at * v_at + 2.0f * c.a_max * dist));
     if (next_ + 1 == path_.size()) speed = std::min(speed, dist / dt);
+    // Speed up gradually (by a_max * dt per step): after a corner the acceleration then goes
+    // into turning the velocity onto the new segment rather than into speed along it.
+    speed = std::min(speed, state_.velocity.norm() + c.a_max * dt);
     if (dist > 1e-9f) v_des = to * (speed / dist);
 
     const float err = wrap_angle(wp.yaw - state_.yaw);

@@ -47,6 +47,37 @@ TEST(Mav, ReachesWaypointsWithinLimits) {
   EXPECT_GT(peak.v, 0.9f * c.v_max);  // the long legs reach cruise speed
 }
 
+// Distance from p to the polyline through the start and the waypoints.
+float distance_to_path(const Eigen::Vector3f& p, const std::vector<Eigen::Vector3f>& pts) {
+  float best = 1e9f;
+  for (size_t k = 0; k + 1 < pts.size(); ++k) {
+    const Eigen::Vector3f ab = pts[k + 1] - pts[k];
+    const float t = std::clamp((p - pts[k]).dot(ab) / ab.squaredNorm(), 0.0f, 1.0f);
+    best = std::min(best, (pts[k] + t * ab - p).norm());
+  }
+  return best;
+}
+
+TEST(Mav, StaysNearThePathAtCorners) {
+  // A zigzag with sharp and shallow corners and a reversal.
+  MavConfig c;
+  const std::vector<Eigen::Vector3f> pts = {{0, 0, 1},    {2, 0, 1},    {2.5f, 1.5f, 1},
+                                            {4, 1.6f, 1}, {4, 3, 1.5f}, {2, 3, 1.5f},
+                                            {3, 3, 1.5f}};
+  Mav mav(c, MavState{pts[0], 0.0f, Eigen::Vector3f::Zero(), 0.0f});
+  std::vector<Waypoint> path;
+  for (size_t k = 1; k < pts.size(); ++k) path.push_back({pts[k], 0.0f});
+  mav.set_path(path);
+  float worst = 0;
+  int steps = 0;
+  for (; steps < 10000 && !mav.path_done(); ++steps) {
+    mav.step(0.01f);
+    worst = std::max(worst, distance_to_path(mav.state().position, pts));
+  }
+  EXPECT_TRUE(mav.path_done());
+  EXPECT_LT(worst, 2.0f * c.pass_radius);
+}
+
 TEST(Mav, TimeMatchesSpeedLimit) {
   MavConfig c;
   Mav mav(c, MavState{});
