@@ -169,6 +169,11 @@ int main(int argc, char** argv) {
       d16[i] = uint16_t(std::min(65535.0f, std::round(f.depth.data[i] * 5000.0f)));
     depth_z.push_back(double(zstd1(d16.data(), d16.size() * 2)));
   }
+  const double tr0 = now_ms();
+  const Image<float> rendered = map.render_depth(frames.back().camera, frames.back().T_WC);
+  const double tr1 = now_ms();
+  size_t rendered_valid = 0;
+  for (float v : rendered.data) rendered_valid += v > 0.0f;
   const double tf0 = now_ms();
   const size_t n_front = map.frontiers().size();
   const double tf1 = now_ms();
@@ -211,6 +216,8 @@ int main(int argc, char** argv) {
       tf1 - tf0,
       map.explored_volume(
           Eigen::AlignedBox3f(Eigen::Vector3f::Constant(-100), Eigen::Vector3f::Constant(100))));
+  std::printf("render_depth of the last pose: %.1f ms, %zu of %zu pixels hit a surface\n",
+              tr1 - tr0, rendered_valid, rendered.data.size());
   if (analyse) {
     std::printf("zstd-1 per frame of the key gaps %.0f B; value planes:",
                 z_keys / double(frames.size()));

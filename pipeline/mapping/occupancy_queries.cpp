@@ -172,7 +172,9 @@ bool dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t
 
 }  // namespace
 
-template <typename F>
+// kOccupiedOnly: a fine block without an occupied voxel (its summary's max log-odds) is one
+// segment, for callers that only look for the first occupied cell (render_depth).
+template <bool kOccupiedOnly = false, typename F>
 static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
                        const Eigen::Vector3f& d, float max_dist, F&& visit) {
   using Seg = OccupancyMap::RaySegment;
@@ -186,6 +188,11 @@ static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
         if (b.slab < 0)
           return visit(Seg{te, tx, float(b.coarse.lo) * kLogOddsScale, m.state(b.coarse),
                            dist_metres(b.coarse.dist), 3});
+        if constexpr (kOccupiedOnly) {
+          if (!(float(b.max_lo) > m.occ_thr_q))
+            return visit(
+                Seg{te, tx, float(b.max_lo) * kLogOddsScale, Occupancy::kUnknown, kInf, 3});
+        }
         const Voxel* vox = m.fine(b);
         const Eigen::Vector3i vlo = bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
         return dda(
@@ -217,7 +224,7 @@ Image<float> OccupancyMap::render_depth(const PinholeCamera& cam,
       const float n = ray.norm();
       const Eigen::Vector3f d = R * ray / n;
       float hit = 0.0f;
-      march_impl(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s) {
+      march_impl<true>(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s) {
         if (s.state == Occupancy::kOccupied) {
           hit = s.t_enter / n;
           return false;
