@@ -6,10 +6,6 @@ namespace semexp::pipeline {
 namespace {
 
 void put_u8(std::vector<uint8_t>& o, uint8_t v) { o.push_back(v); }
-void put_u16(std::vector<uint8_t>& o, uint16_t v) {
-  o.push_back(uint8_t(v));
-  o.push_back(uint8_t(v >> 8));
-}
 void put_u32(std::vector<uint8_t>& o, uint32_t v) {
   for (int i = 0; i < 4; ++i) o.push_back(uint8_t(v >> (8 * i)));
 }
@@ -107,36 +103,40 @@ uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed) {
 
 std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,
                                            size_t* voxel_count) {
-  std::vector<uint8_t> o;
   size_t bits = 0;
   for (const ObjectMap::Block* b : blocks)
     for (uint64_t w : b->changed) bits += size_t(__builtin_popcountll(w));
-  o.reserve(8 + blocks.size() * (12 + ObjectMap::kBlockVoxels / 8) + bits * 10);
+  std::vector<uint8_t> o;
+  o.reserve(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8));
   put_varint(o, blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
-  size_t count = 0;
+  // Headers (coordinates, masks) and voxel records are written in one pass; voxel records go
+  // straight into the sized buffer.
+  size_t size = 0;
   for (const ObjectMap::Block* b : blocks) {
     for (int a = 0; a < 3; ++a) put_varint(o, zigzag(int64_t(b->coord[a]) - prev[a]));
     prev = b->coord;
     for (uint64_t w : b->changed) {
       for (int k = 0; k < 8; ++k) o.push_back(uint8_t(w >> (8 * k)));
     }
+    size = o.size();
+    size_t n = 0;
+    for (uint64_t w : b->changed) n += size_t(__builtin_popcountll(w));
+    o.resize(size + n * 10);
+    uint8_t* q = o.data() + size;
     for (size_t word = 0; word < b->changed.size(); ++word) {
       for (uint64_t w = b->changed[word]; w; w &= w - 1) {
-        const size_t i = word * 64 + size_t(__builtin_ctzll(w));
-        const ObjectVoxel& v = b->voxels[i];
-        put_u16(o, uint16_t(v.tsdf));
-        put_u16(o, v.weight);
-        put_u16(o, v.min_distance_mm);
-        put_u8(o, v.colour.r);
-        put_u8(o, v.colour.g);
-        put_u8(o, v.colour.b);
-        put_u8(o, v.foreground);
-        ++count;
+        const ObjectVoxel& v = b->voxels[word * 64 + size_t(__builtin_ctzll(w))];
+        const uint16_t t = uint16_t(v.tsdf);
+        q[0] = uint8_t(t), q[1] = uint8_t(t >> 8);
+        q[2] = uint8_t(v.weight), q[3] = uint8_t(v.weight >> 8);
+        q[4] = uint8_t(v.min_distance_mm), q[5] = uint8_t(v.min_distance_mm >> 8);
+        q[6] = v.colour.r, q[7] = v.colour.g, q[8] = v.colour.b, q[9] = v.foreground;
+        q += 10;
       }
     }
   }
-  if (voxel_count) *voxel_count = count;
+  if (voxel_count) *voxel_count = bits;
   return o;
 }
 
