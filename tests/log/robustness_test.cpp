@@ -6,6 +6,7 @@
 
 #include "log/log_reader.hpp"
 #include "log/message_json.hpp"
+#include "log/protobuf_schema.hpp"
 #include "tests/log/fixture_log.hpp"
 #include "tests/log/test_util.hpp"
 
@@ -50,6 +51,7 @@ void mutate(std::vector<uint8_t>& bytes, std::mt19937_64& rng) {
 }
 
 TEST(LogRobustness, MutatedSchemasAndMessagesDecodeOrFailCleanly) {
+  silence_protobuf_logging();  // protobuf reports each invalid UTF-8 string on stderr
   const auto samples = fixture_samples();
   ASSERT_EQ(samples.size(), 31u);
   std::mt19937_64 rng(7);
@@ -71,6 +73,7 @@ TEST(LogRobustness, MutatedSchemasAndMessagesDecodeOrFailCleanly) {
 }
 
 TEST(LogRobustness, MutatedFilesOpenReadAndDecodeOrFailCleanly) {
+  silence_protobuf_logging();
   const auto original = testing::read_bytes(testing::kFixtureV1Path);
   std::mt19937_64 rng(11);
   int opened = 0;
