@@ -255,13 +255,16 @@ class Conformance : public ::testing::TestWithParam<std::string> {
     if (!expected_bytes_.empty()) return expected_bytes_;
     return written_;
   }
+  void writer_writes_the_file_byte_for_byte();
+  void streamed_reader_reports_the_records();
+  void indexed_reader_reports_schemas_channels_messages_statistics();
   json doc_;
   std::vector<uint8_t> written_, expected_bytes_;
   std::string expected_sha_;
   uint64_t expected_size_ = 0;
 };
 
-TEST_P(Conformance, WriterWritesTheFileByteForByte) {
+void Conformance::writer_writes_the_file_byte_for_byte() {
   EXPECT_EQ(written_.size(), expected_size_);
   EXPECT_EQ(test::sha256_hex(written_), expected_sha_);
   if (!expected_bytes_.empty()) {
@@ -269,7 +272,7 @@ TEST_P(Conformance, WriterWritesTheFileByteForByte) {
   }
 }
 
-TEST_P(Conformance, StreamedReaderReportsTheRecords) {
+void Conformance::streamed_reader_reports_the_records() {
   ASSERT_EQ(test::sha256_hex(written_), expected_sha_) << "no verified bytes to read";
   const auto bytes = corpus_bytes();
   RecordReader rr(bytes, GetParam() + ".mcap");
@@ -287,7 +290,7 @@ TEST_P(Conformance, StreamedReaderReportsTheRecords) {
   for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], want[i]) << "record " << i;
 }
 
-TEST_P(Conformance, IndexedReaderReportsSchemasChannelsMessagesStatistics) {
+void Conformance::indexed_reader_reports_schemas_channels_messages_statistics() {
   ASSERT_EQ(test::sha256_hex(written_), expected_sha_) << "no verified bytes to read";
   auto reader = Reader::open_buffer(corpus_bytes(), GetParam() + ".mcap");
   ASSERT_TRUE(reader) << reader.status().message();
@@ -327,6 +330,22 @@ TEST_P(Conformance, IndexedReaderReportsSchemasChannelsMessagesStatistics) {
   EXPECT_EQ(got_stats, want_stats);
   EXPECT_TRUE(check_bytes(corpus_bytes(), GetParam()).empty())
       << check_bytes(corpus_bytes(), GetParam()).front().message;
+}
+
+// One test per corpus file (each a ctest entry: three per file would triple the process starts).
+TEST_P(Conformance, File) {
+  {
+    SCOPED_TRACE("writer");
+    writer_writes_the_file_byte_for_byte();
+  }
+  {
+    SCOPED_TRACE("streamed reader");
+    streamed_reader_reports_the_records();
+  }
+  {
+    SCOPED_TRACE("indexed reader");
+    indexed_reader_reports_schemas_channels_messages_statistics();
+  }
 }
 
 std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
