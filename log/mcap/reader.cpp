@@ -65,6 +65,16 @@ RecordReader::RecordReader(std::span<const uint8_t> file, std::string name, Opti
     : file_(file), name_(std::move(name)), opt_(options) {}
 
 Result<bool> RecordReader::next(Record* out) {
+  // A loop, not recursion, past chunks whose records are not reported one by one: a file of
+  // many empty chunks must not exhaust the stack.
+  for (;;) {
+    bool again = false;
+    auto r = step(out, &again);
+    if (!r || !again) return r;
+  }
+}
+
+Result<bool> RecordReader::step(Record* out, bool* again) {
   if (!failed_.is_ok()) return failed_;
   if (done_) return false;
   const Location top{name_, 0, -1};
@@ -180,7 +190,8 @@ Result<bool> RecordReader::next(Record* out) {
       out->value = std::move(*value);
       return true;
     }
-    return next(out);
+    *again = true;
+    return true;
   }
   out->value = std::move(*value);
   return true;

@@ -67,6 +67,7 @@ class RecordReader {
   bool inside_chunk() const { return in_chunk_; }
 
  private:
+  Result<bool> step(Record* out, bool* again);
   Status fail(Status st) {
     failed_ = st;
     return st;
