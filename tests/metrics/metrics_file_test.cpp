@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "tests/metrics/tool_util.hpp"
+
 namespace semexp::metrics {
 namespace {
 
@@ -41,6 +43,25 @@ TEST(MetricsFile, RoundTrip) {
   EXPECT_EQ(to_metrics_json(*back), text);
   EXPECT_NE(text.find("\"accuracy_bg_m\": null"), std::string::npos);
   EXPECT_NE(text.find("\"schema\": \"semexp.metrics/1\""), std::string::npos);
+}
+
+TEST(MetricsFile, FromSnapshots) {
+  SnapshotMetrics a, b;
+  a.objects_found = 0.0;
+  a.objects_total = 4;
+  b.objects_found = 0.5;
+  b.objects_total = 4;
+  b.accuracy_bg_m = 0.012;
+  const std::vector<std::pair<double, SnapshotMetrics>> snaps = {{0.0, a}, {2.0, b}};
+  const RunMetrics m = make_run_metrics({"house", "semantic", 1, "{}", "v", "00", ""}, snaps);
+  EXPECT_EQ(m.final_values[0].first, "explored_volume_m3");
+  EXPECT_DOUBLE_EQ(m.final_value("objects_found"), 0.5);
+  EXPECT_DOUBLE_EQ(m.final_value("accuracy_bg_m"), 0.012);
+  EXPECT_EQ(m.series.time_s, (std::vector<double>{0.0, 2.0}));
+  EXPECT_TRUE(std::isnan(m.series.values.at("accuracy_bg_m")[0]));
+  auto back = parse_metrics_json(to_metrics_json(m), "m.json");
+  ASSERT_TRUE(back) << back.status().message();
+  EXPECT_DOUBLE_EQ(back->series.values.at("objects_found")[1], 0.5);
 }
 
 TEST(MetricsFile, NonJsonConfigIsKeptAsText) {
@@ -81,8 +102,7 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
 
 TEST(MetricsFile, FilesAndDiscovery) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::path(SEMEXP_BINARY_DIR) / "test_metrics_files";
-  fs::remove_all(dir);
+  const fs::path dir = test::scratch_dir("metrics_files");
   fs::create_directories(dir / "b" / "run2");
   fs::create_directories(dir / "a");
   ASSERT_TRUE(write_metrics_file(dir / "b" / "run2" / "metrics.json", sample_run()));
