@@ -86,6 +86,9 @@ void describe_run(V& v, RunConfig& c) {
   v.field("start_position", c.start_position);
   v.field("start_yaw", c.start_yaw);
   v.field("bounds", c.bounds);
+  v.field("flight_z_min", c.flight_z_min);
+  v.field("flight_z_max", c.flight_z_max);
+  v.field("planning_margin", c.planning_margin);
   v.section("camera", c.camera);
   v.section("detector", c.detector);
   v.section("mav", c.mav);
@@ -145,6 +148,10 @@ Status RunConfig::validate() const {
     return error(ErrorCode::kInvalidArgument, "camera_rate_hz: must be in (0, 1000]");
   if (!start_position.allFinite() || !std::isfinite(start_yaw))
     return error(ErrorCode::kInvalidArgument, "start_position/start_yaw: must be finite");
+  if (!(flight_z_min < flight_z_max))
+    return error(ErrorCode::kInvalidArgument, "flight_z_min: must be below flight_z_max");
+  if (!(planning_margin >= 0.0f) || planning_margin > 1.0f)
+    return error(ErrorCode::kInvalidArgument, "planning_margin: must be in [0, 1] m");
   if (Status s = camera.validate(); !s) return prefixed(s, "camera");
   if (Status s = detector.validate(); !s) return prefixed(s, "detector");
   if (Status s = mav.validate(); !s) return prefixed(s, "mav");

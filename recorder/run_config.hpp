@@ -44,6 +44,14 @@ struct RunConfig {
   // Map bounds: empty = the scene's bounds (a simulated run knows its volume; a real flight
   // sets them).
   Eigen::AlignedBox3f bounds;
+  // Candidates and paths stay between these heights (metres): the scene has a floor, and the
+  // bundled house no ceiling, so without them the MAV would skim the floor or leave over the
+  // walls. Applied when pipeline.planner.sampling_bounds is empty.
+  float flight_z_min = 0.4f;
+  float flight_z_max = 2.4f;
+  // Added to the MAV radius R for planning in simulation: the MAV model tracks a path within
+  // about 0.1 m at corners, so paths planned for R alone could touch the scene.
+  float planning_margin = 0.1f;
   sim::CameraConfig camera;
   sim::DetectorConfig detector;
   sim::MavConfig mav;

@@ -102,6 +102,13 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   }
   pc.background.initial_free_radius = free_radius;
   pc.planner.max_run_time = float(rc.max_time);
+  pc.planner.robot_radius = rc.mav.radius + rc.planning_margin;
+  if (pc.planner.sampling_bounds.isEmpty()) {
+    Eigen::AlignedBox3f b = pc.background.bounds;
+    b.min().z() = std::max(b.min().z(), rc.flight_z_min);
+    b.max().z() = std::min(b.max().z(), rc.flight_z_max);
+    pc.planner.sampling_bounds = b;
+  }
   if (Status s = pc.validate(); !s) return s;
   auto log_options = rc.log.writer_options();
   if (!log_options) return log_options.status();
