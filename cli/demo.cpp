@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 struct DemoArgs {
   std::string output = "out/demo";
   std::string scene = "data/scenes/aws_small_house";
-  double max_time = 120.0;
+  double max_time = 60.0;
   uint64_t seed = 1;
 };
 
