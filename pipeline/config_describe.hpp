@@ -45,6 +45,8 @@ void describe(V& v, MatchingConfig& c) {
   v.field("min_valid_depth_fraction", c.min_valid_depth_fraction);
   v.field("occlusion_tolerance", c.occlusion_tolerance);
   v.field("min_visible_pixels", c.min_visible_pixels);
+  v.field("min_containment", c.min_containment);
+  v.field("min_containment_share", c.min_containment_share);
 }
 
 template <class V>
@@ -54,6 +56,7 @@ void describe(V& v, DepthHistoryConfig& c) {
   v.field("height", c.height);
   v.field("vertical_fov", c.vertical_fov);
   v.field("min_invalid_fraction", c.min_invalid_fraction);
+  v.field("pixel_stride", c.pixel_stride);
 }
 
 template <class V>
