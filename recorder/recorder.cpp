@@ -72,8 +72,31 @@ Result<pipeline::IntegrateOutput> Recorder::add_frame(uint64_t time_ns, pipeline
   timings.stages_ns.emplace_back("integrate", t1 - t0);
   timings.total_ns = t1 - t0;
   if (Status s = schedule_->write_integrate(time_ns, input, before, *out, timings); !s) return s;
+  if (Status s = write_object_boxes(time_ns, *out); !s) return s;
   ++frames_;
   return out;
+}
+
+Status Recorder::write_object_boxes(uint64_t time_ns, const pipeline::IntegrateOutput& out) {
+  // For viewers (Foxglove's 3D panel): one labelled box per object, whenever objects changed.
+  bool changed = false;
+  for (const auto& d : out.deltas) {
+    changed |= d.kind == pipeline::MapDeltaOutput::Kind::kObject && d.entries > 0;
+  }
+  if (!changed) return Status::ok();
+  std::vector<log::LabeledBox> boxes;
+  for (const auto& obj : pipeline_->objects().objects()) {
+    const Eigen::AlignedBox3f b = obj->bounds();
+    if (b.isEmpty()) continue;
+    const Eigen::Vector3f c = b.center(), e = b.sizes();
+    boxes.push_back({"object/" + std::to_string(obj->id()),
+                     obj->class_name() + " " + std::to_string(obj->id()),
+                     {c.x(), c.y(), c.z()},
+                     {e.x(), e.y(), e.z()},
+                     {0.9, 0.4, 0.1, 0.5}});
+  }
+  return writer_->write(log::kTopicObjectBoxes, time_ns,
+                        log::make_boxes_update(time_ns, log::kFrameWorld, boxes));
 }
 
 Result<pipeline::Plan> Recorder::plan(uint64_t time_ns, const Eigen::Vector3f& position_W,

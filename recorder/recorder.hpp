@@ -67,6 +67,7 @@ class Recorder {
 
  private:
   Recorder() = default;
+  Status write_object_boxes(uint64_t time_ns, const pipeline::IntegrateOutput& out);
   std::unique_ptr<log::LogWriter> writer_;
   std::unique_ptr<replay::ScheduleWriter> schedule_;
   std::unique_ptr<pipeline::Pipeline> pipeline_;
