@@ -48,10 +48,9 @@ function(semexp_test)
   add_executable(${T_NAME} ${srcs})
   target_compile_options(${T_NAME} PRIVATE ${SEMEXP_WARNINGS})
   target_link_libraries(${T_NAME} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
-  # Relative to the repository root, where the tests run: the same flags in every clone, so
-  # ccache (with CCACHE_BASEDIR, see scripts/test.sh) serves one clone's objects to another.
-  file(RELATIVE_PATH binary_rel ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-  target_compile_definitions(${T_NAME} PRIVATE SEMEXP_SOURCE_DIR="."
-                                               SEMEXP_BINARY_DIR="${binary_rel}")
+  # Absolute: tests hand these paths to other programs (node, chromium, CloudCompare) that do
+  # not run in the repository root.
+  target_compile_definitions(${T_NAME} PRIVATE SEMEXP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               SEMEXP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${T_NAME} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()
