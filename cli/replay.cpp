@@ -55,6 +55,9 @@ int run_replay(const ReplayArgs& a) {
                      {"wall_seconds", r->wall_seconds},
                      {"speed_x_real_time", r->speed()},
                      {"verified", a.verify && !r->divergence}};
+    nlohmann::json stages = nlohmann::json::object();
+    for (const auto& [stage, ns] : r->wall_stages) stages[stage] = double(ns) / 1e9;
+    j["wall_seconds_by_stage"] = stages;
     if (r->divergence) {
       const auto& d = *r->divergence;
       j["divergence"] = {{"time_ns", d.time_ns},      {"topic", d.topic},
@@ -70,6 +73,9 @@ int run_replay(const ReplayArgs& a) {
         a.file.c_str(), static_cast<unsigned long long>(r->calls),
         static_cast<unsigned long long>(r->frames), static_cast<unsigned long long>(r->plans), span,
         r->wall_seconds, r->speed());
+    std::printf("wall time by stage:");
+    for (const auto& [stage, ns] : r->wall_stages) std::printf(" %s %.2f s", stage.c_str(), double(ns) / 1e9);
+    std::printf("\n");
     if (r->divergence) {
       std::printf("%s\n", r->divergence->describe().c_str());
     } else if (a.verify) {

@@ -105,6 +105,7 @@ Result<IntegrateOutput> Pipeline::integrate(const FrameInput& input) {
 
   IntegrateOutput out;
   out.frame_index = input.frame_index;
+  StageTimer timer(clock_, &out.wall_stages);
 
   auto bg = background_.integrate(frame);
   if (!bg) return prefixed(bg.status(), "frame " + std::to_string(input.frame_index));
@@ -118,6 +119,7 @@ Result<IntegrateOutput> Pipeline::integrate(const FrameInput& input) {
     d.voxels_changed = bg->voxels_changed;
     out.deltas.push_back(std::move(d));
   }
+  timer.lap("background");
 
   auto hist = history_.integrate(frame);
   if (!hist) return prefixed(hist.status(), "frame " + std::to_string(input.frame_index));
@@ -131,12 +133,14 @@ Result<IntegrateOutput> Pipeline::integrate(const FrameInput& input) {
     for (const auto& c : hist->cells) d.voxels_changed += c.pixels.size();
     out.deltas.push_back(std::move(d));
   }
+  timer.lap("history");
 
   // Occlusion of the known objects by the background (paper IV-B1): the measured depth is the
   // first surface along each pixel's ray from this very pose, objects included, so it occludes
   // exactly as a render of the map would, at the sensor's resolution rather than the map's.
   auto objs = objects_.integrate(frame, detections, frame.depth);
   if (!objs) return prefixed(objs.status(), "frame " + std::to_string(input.frame_index));
+  timer.lap("objects");
   {
     MapDeltaOutput d;
     d.kind = MapDeltaOutput::Kind::kObject;
@@ -157,12 +161,17 @@ Result<IntegrateOutput> Pipeline::integrate(const FrameInput& input) {
   }
   out.map_version = ++map_version_;
   out.digest = combine(out.deltas);
+  timer.lap("object_delta");
   return out;
 }
 
 Result<Plan> Pipeline::plan(const Eigen::Vector3f& position_W, float yaw, float elapsed_time) {
+  const uint64_t t0 = clock_ ? clock_() : 0;
   const auto view = make_planning_map(*this);
-  return planner_.next(*view, position_W, yaw, elapsed_time);
+  const uint64_t t1 = clock_ ? clock_() : 0;
+  auto p = planner_.next(*view, position_W, yaw, elapsed_time, clock_);
+  if (p && clock_) p->stats.wall_stages.insert(p->stats.wall_stages.begin(), {"map_view", t1 - t0});
+  return p;
 }
 
 }  // namespace semexp::pipeline

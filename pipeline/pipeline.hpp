@@ -21,6 +21,7 @@
 #include "pipeline/mapping/occupancy_map.hpp"
 #include "pipeline/planning/plan.hpp"
 #include "pipeline/planning/planner_config.hpp"
+#include "pipeline/stage_timer.hpp"
 #include "pipeline/types.hpp"
 
 namespace semexp::pipeline {
@@ -82,6 +83,8 @@ struct IntegrateOutput {
   std::vector<MapDeltaOutput> deltas;
   std::vector<MatchOutput> matches;
   uint64_t digest = 0;  // over every delta's digest, in order
+  // Wall-clock time of each stage, only with a clock (Pipeline::set_clock); not an output.
+  StageTimings wall_stages;
 };
 
 class Pipeline {
@@ -106,6 +109,10 @@ class Pipeline {
   // simulated time, for the maximum-time termination.
   Result<Plan> plan(const Eigen::Vector3f& position_W, float yaw, float elapsed_time);
 
+  // A clock for per-stage wall-clock timings (IntegrateOutput::wall_stages,
+  // Plan::stats.wall_stages); nullptr (the default) records none. Outputs do not depend on it.
+  void set_clock(StageClock clock) { clock_ = clock; }
+
   uint64_t map_version() const { return map_version_; }
   uint64_t planning_iteration() const { return planner_.iteration(); }
   const OccupancyMap& background() const { return background_; }
@@ -117,6 +124,7 @@ class Pipeline {
   PipelineConfig config_;
   uint64_t seed_;
   uint64_t map_version_ = 0;
+  StageClock clock_ = nullptr;
   OccupancyMap background_;
   ObjectMaps objects_;
   DepthHistory history_;

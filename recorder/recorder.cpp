@@ -32,6 +32,7 @@ Result<std::unique_ptr<Recorder>> Recorder::open(const std::string& path,
   r->writer_ = std::move(*writer);
   r->schedule_ = std::make_unique<replay::ScheduleWriter>(*r->writer_, options.schedule);
   r->pipeline_ = std::make_unique<pipeline::Pipeline>(config, seed);
+  r->pipeline_->set_clock(&now_ns);
   return r;
 }
 
@@ -69,7 +70,7 @@ Result<pipeline::IntegrateOutput> Recorder::add_frame(uint64_t time_ns, pipeline
     return out.status();
   }
   replay::CallTimings timings;
-  timings.stages_ns.emplace_back("integrate", t1 - t0);
+  timings.stages_ns = out->wall_stages;
   timings.total_ns = t1 - t0;
   if (Status s = schedule_->write_integrate(time_ns, input, before, *out, timings); !s) return s;
   if (Status s = write_object_boxes(time_ns, *out); !s) return s;
@@ -110,7 +111,7 @@ Result<pipeline::Plan> Recorder::plan(uint64_t time_ns, const Eigen::Vector3f& p
     return p.status();
   }
   replay::CallTimings timings;
-  timings.stages_ns.emplace_back("plan", t1 - t0);
+  timings.stages_ns = p->stats.wall_stages;
   timings.total_ns = t1 - t0;
   if (Status s = schedule_->write_plan(time_ns, position_W, yaw, elapsed_s,
                                        pipeline_->map_version(), *p, timings);

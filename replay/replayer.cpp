@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include <algorithm>
 #include <chrono>
 #include <sstream>
 
@@ -191,6 +192,28 @@ Result<pipeline::PipelineConfig> logged_pipeline_config(const log::LogReader& re
   return pipeline::parse_pipeline_config(yaml, reader.name() + ": pipeline_config_yaml");
 }
 
+namespace {
+
+uint64_t steady_ns() {
+  return uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::steady_clock::now().time_since_epoch())
+                      .count());
+}
+
+void add_stages(pipeline::StageTimings& totals, const pipeline::StageTimings& stages) {
+  for (const auto& [name, ns] : stages) {
+    auto it = std::find_if(totals.begin(), totals.end(),
+                           [&](const auto& t) { return t.first == name; });
+    if (it == totals.end()) {
+      totals.emplace_back(name, ns);
+    } else {
+      it->second += ns;
+    }
+  }
+}
+
+}  // namespace
+
 Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& options,
                                 const CallObserver& observer, const EndObserver& on_end) {
   auto reader = log::LogReader::open(path);
@@ -205,6 +228,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
   }
   const pipeline::PinholeCamera camera = config->camera;
   pipeline::Pipeline pipe(*config, reader->run_info().seed());
+  pipe.set_clock(&steady_ns);
 
   std::unique_ptr<log::LogWriter> out_log;
   std::unique_ptr<ScheduleWriter> out;
@@ -240,7 +264,19 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       options.on_pause(pipe, options.pause_ns[next_pause++]);
     }
   };
+  uint64_t last_return_ns = steady_ns();
+  auto lap = [&](const char* stage, uint64_t& since) {
+    const uint64_t now = steady_ns();
+    add_stages(result.wall_stages, {{stage, now - since}});
+    since = now;
+  };
   Status s = schedule.read(options.until_ns, [&](LoggedCall& call) -> bool {
+    uint64_t t = last_return_ns;
+    lap("read", t);
+    struct Stamp {
+      uint64_t& at;
+      ~Stamp() { at = steady_ns(); }
+    } stamp{last_return_ns};
     pause_until(call.time_ns, false);
     const auto& e = call.event;
     if (result.calls == 0) result.first_ns = call.time_ns;
@@ -295,6 +331,8 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         const uint64_t before = pipe.map_version();
         auto o = pipe.integrate(in);
         ++result.frames;
+        if (o) add_stages(result.wall_stages, o->wall_stages);
+        t = steady_ns();
         if (!o) {
           if (options.verify) {
             diverge(log::kTopicPipelineEvents, "status", "\"ok\"",
@@ -313,6 +351,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
             failure = w;
             return false;
           }
+          lap("write", t);
         }
         if (options.verify) {
           // Compare every logged delta with the replayed one of the same kind, in order.
@@ -342,6 +381,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
                     hex64(o->digest));
             return false;
           }
+          lap("verify", t);
         }
         break;
       }
@@ -349,8 +389,15 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         if (e.status() != "ok") break;
         const Eigen::Vector3f p(float(e.mav_position().x()), float(e.mav_position().y()),
                                 float(e.mav_position().z()));
+        t = steady_ns();
         auto plan = pipe.plan(p, float(e.mav_yaw()), float(e.elapsed_time_s()));
         ++result.plans;
+        if (plan) {
+          pipeline::StageTimings named;
+          for (const auto& [stage, ns] : plan->stats.wall_stages) named.emplace_back("plan." + stage, ns);
+          add_stages(result.wall_stages, named);
+        }
+        t = steady_ns();
         if (!plan) {
           if (options.verify) {
             diverge(log::kTopicPipelineEvents, "status", "\"ok\"",
@@ -367,6 +414,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
             failure = w;
             return false;
           }
+          lap("write", t);
         }
         if (options.verify) {
           if (call.plan) {
@@ -385,6 +433,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
                     hex64(pipeline::digest(*plan)));
             return false;
           }
+          lap("verify", t);
         }
         break;
       }

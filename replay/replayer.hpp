@@ -48,6 +48,9 @@ struct ReplayResult {
   uint64_t calls = 0, frames = 0, plans = 0;
   uint64_t first_ns = 0, last_ns = 0;  // log times of the first and last call replayed
   double wall_seconds = 0.0;
+  // Where the wall time went, summed over the run: "read" (decoding the log), the pipeline's
+  // stages, "verify" (comparing outputs), "write" (the what-if log), in first-seen order.
+  pipeline::StageTimings wall_stages;
   std::optional<Divergence> divergence;  // with verify: the first difference
   double speed() const;  // log time replayed per wall second (a multiple of real time)
 };

@@ -103,6 +103,13 @@ int main(int argc, char** argv) {
     if (analyse) {
       namespace od = occupancy_detail;
       const DecodedDelta dd = *decode_delta(d->payload);
+      // The old state of every single-voxel entry, then the delta, then the new state.
+      struct Old {
+        Eigen::Vector3f p;
+        bool observed;
+        float lo, dist;
+      };
+      std::vector<Old> olds;
       for (size_t i = 0; i < dd.keys.size(); ++i) {
         const uint64_t sub = dd.keys[i] & 1023;
         if (sub == 0) {
@@ -117,22 +124,23 @@ int main(int argc, char** argv) {
         const int v = int(sub - 512);
         const Eigen::Vector3i k = bk * 8 + Eigen::Vector3i(v & 7, (v >> 3) & 7, v >> 6);
         const Eigen::Vector3f p = before.voxel_centre(k);
-        const uint8_t* b = dd.value(i);
-        const float lo =
-            cfg.log_odds_min + float(uint16_t(b[0] | b[1] << 8)) * 0.05f;  // default steps
-        if (!before.observed(p))
-          ++n_new;
-        else if (std::abs(before.log_odds(p) - lo) > 1e-6f) {
-          ++n_lo;
-          const float prev = before.log_odds(p);
-          n_lo_from_clamp += prev == cfg.log_odds_min || prev == cfg.log_odds_max;
-          n_lo_up += lo > prev;
-        } else if (before.min_observed_distance(p) != od::dist_metres(uint16_t(b[2] | b[3] << 8)))
-          ++n_dist;
-        else
-          ++n_other;
+        olds.push_back({p, before.observed(p), before.log_odds(p), before.min_observed_distance(p)});
       }
       (void)before.apply_delta(d->payload);
+      for (const Old& o : olds) {
+        const float lo = before.log_odds(o.p);
+        if (!o.observed) {
+          ++n_new;
+        } else if (lo != o.lo) {
+          ++n_lo;
+          n_lo_from_clamp += o.lo == cfg.log_odds_min || o.lo == cfg.log_odds_max;
+          n_lo_up += lo > o.lo;
+        } else if (before.min_observed_distance(o.p) != o.dist) {
+          ++n_dist;
+        } else {
+          ++n_other;
+        }
+      }
       // Entries from blocks holding a surface (an occupied voxel) against surface-free blocks.
       {
         uint64_t last_block = ~0ull;

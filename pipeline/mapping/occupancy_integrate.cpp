@@ -31,6 +31,45 @@ void serialise(const Voxel& v, int16_t min_q, int16_t step, uint8_t out[8]) {
   out[6] = v.rgb.b;
   out[7] = v.meta;
 }
+// A voxel entry: every field as its signed difference to the old value (modulo the field's
+// width), zigzag-coded so that small changes of either sign have small codes and high bytes 0.
+uint16_t zigzag16(uint16_t d) {
+  const int16_t s = int16_t(d);
+  return uint16_t((uint16_t(s) << 1) ^ uint16_t(s >> 15));
+}
+uint16_t unzigzag16(uint16_t z) { return uint16_t((z >> 1) ^ uint16_t(-(z & 1))); }
+uint8_t zigzag8(uint8_t d) {
+  const int8_t s = int8_t(d);
+  return uint8_t((uint8_t(s) << 1) ^ uint8_t(s >> 7));
+}
+uint8_t unzigzag8(uint8_t z) { return uint8_t((z >> 1) ^ uint8_t(-(z & 1))); }
+
+void serialise_relative(const Voxel& v, const Voxel& old, int16_t min_q, int16_t step,
+                        uint8_t out[8]) {
+  uint8_t a[8], b[8];
+  serialise(v, min_q, step, a);
+  serialise(old, min_q, step, b);
+  const uint16_t code = zigzag16(uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8)));
+  const uint16_t dist = zigzag16(uint16_t(v.dist - old.dist));
+  out[0] = uint8_t(code);
+  out[1] = uint8_t(code >> 8);
+  out[2] = uint8_t(dist);
+  out[3] = uint8_t(dist >> 8);
+  for (int i = 4; i < 8; ++i) out[i] = zigzag8(uint8_t(a[i] - b[i]));
+}
+// The inverse, given the old value.
+void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step,
+                  uint8_t out[8]) {
+  uint8_t b[8];
+  serialise(old, min_q, step, b);
+  const uint16_t code = uint16_t((b[0] | b[1] << 8) + unzigzag16(uint16_t(in[0] | in[1] << 8)));
+  const uint16_t dist = uint16_t(old.dist + unzigzag16(uint16_t(in[2] | in[3] << 8)));
+  out[0] = uint8_t(code);
+  out[1] = uint8_t(code >> 8);
+  out[2] = uint8_t(dist);
+  out[3] = uint8_t(dist >> 8);
+  for (int i = 4; i < 8; ++i) out[i] = uint8_t(b[i] + unzigzag8(in[i]));
+}
 // Returns false when the log-odds code is outside [min_q, max_q].
 bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
   const int lo = int(min_q) + int(uint16_t(in[0] | in[1] << 8)) * int(step);
@@ -287,6 +326,11 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
     serialise(v, min_q, lo_step, buf);
     w.add(morton << 10 | sub, buf);
   };
+  auto put_relative = [&](uint64_t morton, unsigned sub, const Voxel& v, const Voxel& old) {
+    serialise_relative(v, old, min_q, lo_step, buf);
+    w.add(morton << 10 | sub, buf);
+  };
+  std::array<Voxel, kBlockVoxels> olds;
   // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
   // whose voxels all hold the same new value, one entry each: free space converging next to a
   // surface is uniform and becomes a few entries instead of hundreds.
@@ -301,7 +345,10 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
     }
     changed.fill(0);
     done.fill(0);
-    for (uint32_t i = g.begin; i < g.end; ++i) changed[entries[i].sub - 512] = 1;
+    for (uint32_t i = g.begin; i < g.end; ++i) {
+      changed[entries[i].sub - 512] = 1;
+      olds[entries[i].sub - 512] = entries[i].old;
+    }
     out.voxels_changed += g.end - g.begin;
     const Voxel* v = fine(b);
     cells.clear();
@@ -349,7 +396,13 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
     }
     for (int i = 0; i < kBlockVoxels; ++i)
       if (changed[size_t(i)] && !done[size_t(i)]) cells.emplace_back(512u + unsigned(i), v[i]);
-    for (const auto& [sub, val] : cells) put(g.morton, sub, val);
+    for (const auto& [sub, val] : cells) {
+      if (sub >= 512) {
+        put_relative(g.morton, sub, val, olds[sub - 512]);
+      } else {
+        put(g.morton, sub, val);
+      }
+    }
   }
   out.entries = w.entries();
   out.payload = w.finish();
@@ -395,7 +448,8 @@ BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& cent
                 const Voxel before = v;
                 v.lo = m.min_q;
                 v.meta |= kObservedBit;
-                if (!(v == before)) m.entries.push_back({uint16_t(512 + voxel_index(x, y, z)), v});
+                if (!(v == before))
+                  m.entries.push_back({uint16_t(512 + voxel_index(x, y, z)), v, before});
               }
           m.finish_fine_edit(bi, was_fine, old, begin);
         }
@@ -536,8 +590,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       const Decision& d = dec[size_t(idx)];
       if (d.delta == 0) continue;
       const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
+      const Voxel before = vox[idx];
       if (m.apply_update(vox[idx], d.delta, d.dist, col))
-        m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+        m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
     }
     m.finish_fine_edit(bi, was_fine, old, begin);
   };
@@ -565,10 +620,11 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
         for (int x = 0; x < 8; ++x, p += step_x) {
           const int idx = voxel_index(x, y, z);
+          const Voxel before = vox[idx];
           if (m.apply_update(vox[idx], m.miss_q,
                              m.config.free_space_distance ? quantise_dist(p.norm()) : kNoDist,
                              nullptr))
-            m.entries.push_back({uint16_t(512 + idx), vox[idx]});
+            m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
         }
       }
     m.finish_fine_edit(bi, true, b.coarse, begin);
@@ -659,9 +715,10 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
   Result<DecodedDelta> dec = decode_delta(payload);
   if (!dec) return dec.status();
   const DecodedDelta& d = *dec;
-  if (d.kind != kBackgroundDeltaKind)
+  if (d.kind != kBackgroundDeltaKind && d.kind != kBackgroundDeltaKindAbsolute)
     return error(ErrorCode::kBadInput, "background delta: kind " + std::to_string(d.kind) +
                                            " is not a background map delta (" +
+                                           std::to_string(kBackgroundDeltaKindAbsolute) + " or " +
                                            std::to_string(kBackgroundDeltaKind) + ")");
   if (d.value_size != 8)
     return error(ErrorCode::kBadInput,
@@ -671,17 +728,29 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
                                            " applied to a map at version " +
                                            std::to_string(m.version) + " (expected " +
                                            std::to_string(m.version + 1) + ")");
-  // Check everything before changing the map.
+  const bool relative = d.kind == kBackgroundDeltaKind;
+  // Check everything (and resolve relative entries against the map as it is) before changing
+  // the map.
+  std::vector<Voxel> values(d.keys.size());
   for (size_t i = 0; i < d.keys.size(); ++i) {
     const uint64_t sub = d.keys[i] & 1023;
-    Voxel v;
     const std::string where = "background delta: entry " + std::to_string(i) + ": ";
-    if (!deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v))
-      return error(ErrorCode::kCorrupt, where + "log-odds code outside the clamping range");
-    if (sub != 0 && !for_each_cell_voxel(unsigned(sub), [](int) {}))
-      return error(ErrorCode::kCorrupt, where + "bad cell index " + std::to_string(sub));
     if ((d.keys[i] >> 10) >> (3 * kBlockCoordBits) != 0)
       return error(ErrorCode::kCorrupt, where + "block key out of range");
+    if (sub != 0 && !for_each_cell_voxel(unsigned(sub), [](int) {}))
+      return error(ErrorCode::kCorrupt, where + "bad cell index " + std::to_string(sub));
+    uint8_t abs_bytes[8];
+    const uint8_t* bytes = d.value(i);
+    if (relative && sub >= 512) {
+      const int vi = int(sub - 512);
+      const Eigen::Vector3i bk = block_from_morton(d.keys[i] >> 10);
+      const Eigen::Vector3i key = bk * 8 + Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
+      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, abs_bytes);
+      bytes = abs_bytes;
+    }
+    Voxel& v = values[i];
+    if (!deserialise(bytes, m.min_q, m.max_q, m.lo_step, v))
+      return error(ErrorCode::kCorrupt, where + "log-odds code outside the clamping range");
     if (v.lo < m.min_q || v.lo > m.max_q)
       return error(ErrorCode::kCorrupt,
                    where + "log-odds " + std::to_string(v.lo) + " outside the clamping range");
@@ -701,8 +770,7 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       b.stamp = m.stamp;
       touched.push_back(bi);
     }
-    Voxel v;
-    deserialise(d.value(i), m.min_q, m.max_q, m.lo_step, v);
+    const Voxel& v = values[i];
     if (sub == 0) {
       m.release_slab(b);
       b.coarse = v;

@@ -144,6 +144,7 @@ class BlockHash {
 struct DeltaEntry {
   uint16_t sub;
   Voxel v;
+  Voxel old;  // the value before the update (voxel entries: the delta stores v relative to it)
 };
 struct DeltaGroup {
   uint64_t morton;

@@ -85,9 +85,13 @@ struct OccupancyMapConfig {
 };
 
 // One integration's changes: `payload` is a map_delta.hpp payload (kind kBackgroundDeltaKind)
-// holding every voxel or coarse block whose stored value changed, with its new value, sorted by
-// key; `digest` is fnv1a64(payload); `voxels_changed` counts voxels (a coarse block counts as
-// its 512 voxels).
+// holding every voxel or coarse block whose stored value changed, sorted by key; `digest` is
+// fnv1a64(payload); `voxels_changed` counts voxels (a coarse block counts as its 512 voxels).
+// Coarse blocks and uniform cubes carry their new value; a single voxel carries its new value
+// relative to the one it had (field by field, modulo the field's width): free space carved a
+// little further every frame then gives the same few bytes for every voxel, which compresses to
+// almost nothing. A delta therefore applies to the map version it was made from, which
+// apply_delta checks. Kind 1 (every entry absolute) is still applied.
 struct BackgroundDelta {
   std::vector<uint8_t> payload;
   uint64_t digest = 0;
@@ -95,7 +99,8 @@ struct BackgroundDelta {
   uint64_t voxels_changed = 0;
 };
 
-constexpr uint32_t kBackgroundDeltaKind = 1;
+constexpr uint32_t kBackgroundDeltaKindAbsolute = 1;
+constexpr uint32_t kBackgroundDeltaKind = 2;
 
 // A stored cell of the map: a voxel (level 0) or a coarse block (level 3, size 8 r).
 struct Leaf {

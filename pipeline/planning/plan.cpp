@@ -33,7 +33,7 @@ Result<Evaluated> evaluate(const PlanningMap& map, const Eigen::Vector3f& p,
 }  // namespace
 
 Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const PlannerConfig& config,
-                  uint64_t seed) {
+                  uint64_t seed, StageClock clock) {
   if (Status s = config.validate(); !s) return s;
   if (!state.position_W.allFinite() || !std::isfinite(state.yaw) ||
       !std::isfinite(state.elapsed_time) || state.elapsed_time < 0 || state.low_gain_streak < 0)
@@ -44,6 +44,7 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     return error(ErrorCode::kBadInput, "PlanningMap::resolution: must be finite and > 0");
 
   Plan out;
+  StageTimer timer(clock, &out.stats.wall_stages);
   out.map_version = map.version();
   out.iteration = state.iteration;
   out.seed = seed;
@@ -70,6 +71,7 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
   auto samples =
       sample_candidates(map, state.position_W, config, seed, state.iteration, &out.stats.sampling);
   if (!samples) return samples.status();
+  timer.lap("sampling");
 
   // IV-D2: paths, one OMPL session for all candidates.
   std::vector<Eigen::Vector3f> goals;
@@ -78,6 +80,7 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
       uint32_t(derive_seed(seed, state.iteration, kOmplStream) & 0x7fffffffu) | 1u;
   auto paths = plan_paths(map, state.position_W, goals, config, ompl_seed, &out.stats.paths);
   if (!paths) return paths.status();
+  timer.lap("paths");
 
   // IV-D3, IV-D4: gains, yaw and utility at the end of each path.
   for (size_t i = 0; i < samples->size(); ++i) {
@@ -119,6 +122,8 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     if (c.utility > out.candidates[size_t(out.chosen)].utility) out.chosen = int(i);
   }
 
+  timer.lap("gains");
+
   // IV-D5: the goal path with a yaw at every vertex.
   const Candidate& goal = out.candidates[size_t(out.chosen)];
   out.path.positions_W = goal.path;
@@ -132,6 +137,7 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     if (!e) return e.status();
     out.path.yaws[k] = e->yaw.yaw;
   }
+  timer.lap("path_yaws");
 
   // Termination by lack of gain: the unreachable-close criterion (see PlannerConfig).
   term.best_gain = best_gain;
@@ -241,14 +247,14 @@ uint64_t digest(const Plan& p) {
 }
 
 Result<Plan> Planner::next(const PlanningMap& map, const Eigen::Vector3f& position_W, float yaw,
-                           float elapsed_time) {
+                           float elapsed_time, StageClock clock) {
   PlannerState state;
   state.position_W = position_W;
   state.yaw = yaw;
   state.iteration = iteration_;
   state.elapsed_time = elapsed_time;
   state.low_gain_streak = low_gain_streak_;
-  auto result = plan(map, state, config_, seed_);
+  auto result = plan(map, state, config_, seed_, clock);
   if (!result) return result;
   ++iteration_;
   low_gain_streak_ = result->termination.low_gain_streak;

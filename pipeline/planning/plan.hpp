@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/result.hpp"
+#include "pipeline/stage_timer.hpp"
 #include "pipeline/planning/candidates.hpp"
 #include "pipeline/planning/gain.hpp"
 #include "pipeline/planning/paths.hpp"
@@ -69,9 +70,9 @@ struct PlanStats {
   PathStats paths;
   uint64_t rays_cast = 0;
   uint32_t gain_evaluations = 0;  // 360 degree raycasts (candidates and path vertices)
-  // Wall-clock timings are never filled by the pipeline (it reads no clock): a caller may,
-  // and they are not serialised.
-  double wall_sampling_ms = 0, wall_paths_ms = 0, wall_raycasts_ms = 0, wall_total_ms = 0;
+  // Wall-clock time of each stage (sampling, paths, gains, path_yaws), filled only when the
+  // caller hands plan() a clock; never serialised.
+  StageTimings wall_stages;
 };
 
 // The goal path with a yaw at every vertex (IV-D5): positions_W[0] is the current position
@@ -98,7 +99,7 @@ struct Plan {
 // When the run has to end before planning (max time, or complete) the plan has no candidates
 // and termination.terminate is set; otherwise it always has a path (at worst: turn in place).
 Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const PlannerConfig& config,
-                  uint64_t seed);
+                  uint64_t seed, StageClock clock = nullptr);
 
 // The plan as bytes (little-endian, floats as their IEEE bits; wall_* fields excluded), for
 // replay verification, and its FNV-1a 64 digest.
@@ -111,7 +112,7 @@ class Planner {
  public:
   Planner(PlannerConfig config, uint64_t seed) : config_(std::move(config)), seed_(seed) {}
   Result<Plan> next(const PlanningMap& map, const Eigen::Vector3f& position_W, float yaw,
-                    float elapsed_time);
+                    float elapsed_time, StageClock clock = nullptr);
   uint64_t iteration() const { return iteration_; }
   const PlannerConfig& config() const { return config_; }
 

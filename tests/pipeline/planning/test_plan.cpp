@@ -93,8 +93,11 @@ TEST(Plan, SameMapAndSeedSameBytes) {
   const auto d = serialize(*plan(*map, start_state(), c, 100));
   EXPECT_NE(a, d);
   // The wall-clock fields are not part of the bytes.
-  Plan p = *plan(*map, start_state(), c, 99);
-  p.stats.wall_paths_ms = 12.5;
+  static uint64_t ticks = 0;
+  Plan p = *plan(*map, start_state(), c, 99, [] { return ticks += 1000; });
+  ASSERT_EQ(p.stats.wall_stages.size(), 4u);
+  EXPECT_EQ(p.stats.wall_stages[0].first, "sampling");
+  EXPECT_EQ(p.stats.wall_stages[1].second, 1000u);
   EXPECT_EQ(serialize(p), a);
   EXPECT_EQ(digest(p), digest(*plan(*map, start_state(), c, 99)));
 }
