@@ -21,18 +21,8 @@ float entropy_bits(float log_odds) {
 class PipelinePlanningMap final : public PlanningMap {
  public:
   explicit PipelinePlanningMap(const Pipeline& p) : p_(p), bg_(p.background()) {
-    // One pass over the stored cells: the observed bounds (where candidates may lie) and the
-    // occupied cells with their minimum observed distance (termination).
-    bg_.for_each_leaf([&](const Leaf& leaf) {
-      if (!leaf.observed) return;
-      const Eigen::Vector3f h = Eigen::Vector3f::Constant(0.5f * leaf.size);
-      bounds_.extend(leaf.centre - h);
-      bounds_.extend(leaf.centre + h);
-      if (leaf.log_odds > bg_.config().occupied_threshold) {
-        occupied_min_distance_.push_back(leaf.min_distance);
-      }
-    });
-    std::sort(occupied_min_distance_.begin(), occupied_min_distance_.end());
+    // The observed bounds (where candidates may lie), kept per block by the map.
+    bounds_ = bg_.observed_bounds();
     if (bounds_.isEmpty()) bounds_ = Eigen::AlignedBox3f(Eigen::Vector3f::Zero());
     const auto& cfg = p.config();
     if (!cfg.background.bounds.isEmpty()) bounds_ = bounds_.intersection(cfg.background.bounds);
@@ -123,17 +113,13 @@ class PipelinePlanningMap final : public PlanningMap {
   }
 
   uint64_t background_pending_count(float d_bg) const override {
-    // occupied_min_distance_ is sorted: count the entries beyond d_bg.
-    return uint64_t(occupied_min_distance_.end() - std::upper_bound(occupied_min_distance_.begin(),
-                                                                    occupied_min_distance_.end(),
-                                                                    d_bg));
+    return bg_.occupied_beyond(d_bg);
   }
 
  private:
   const Pipeline& p_;
   const OccupancyMap& bg_;
   Eigen::AlignedBox3f bounds_;
-  std::vector<float> occupied_min_distance_;
 };
 
 }  // namespace

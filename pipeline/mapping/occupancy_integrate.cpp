@@ -198,6 +198,10 @@ inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t d
 
 void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
   Block& b = blocks[bi];
+  if (!b.summary_stale) {
+    b.summary_stale = true;
+    summary_dirty.push_back(bi);
+  }
   const BlockMask old_free = b.free, old_unknown = b.unknown;
   if (b.slab < 0) {
     const Occupancy s = state(b.coarse);

@@ -86,7 +86,17 @@ struct Block {
   bool any_observed = false;  // summary
   int16_t max_lo = 0;         // summary: maximum log-odds over observed voxels
   uint32_t stamp = 0;         // scratch: last pass that visited the block
+  mutable bool summary_stale = true;  // the SurfaceSummary needs recomputing
   BlockMask free = kMaskNone, unknown = kMaskAll, frontier = kMaskNone;
+};
+
+// Per-block data for the planner's queries (OccupancyMap::observed_bounds, occupied_beyond),
+// recomputed lazily for blocks changed since the last query.
+struct SurfaceSummary {
+  Eigen::Vector3i lo = Eigen::Vector3i::Constant(8), hi = Eigen::Vector3i::Constant(-1);  // voxels
+  std::vector<uint16_t> occupied_dist;  // sorted minimum ranges (cm) of the occupied voxels
+  uint32_t coarse_occupied = 0;         // 512 when the block is coarse and occupied
+  uint16_t coarse_dist = kNoDist;
 };
 
 // Open-addressing hash (linear probing) from a block's Morton code to its index in `blocks`.
@@ -204,6 +214,8 @@ struct OccupancyMap::Impl {
   uint64_t version = 0;
   uint32_t stamp = 0;
   size_t frontier_total = 0;
+  mutable std::vector<occupancy_detail::SurfaceSummary> summaries;  // by block index
+  mutable std::vector<uint32_t> summary_dirty;    // blocks with summary_stale set
   mutable std::vector<Eigen::Vector3i> frontier_cache;
   mutable bool frontier_cache_valid = true;
 
@@ -249,6 +261,8 @@ struct OccupancyMap::Impl {
   }
   bool is_free(const Voxel& v) const { return v.observed() && float(v.lo) < free_thr_q; }
   bool is_unknown(const Voxel& v) const { return state(v) == Occupancy::kUnknown; }
+
+  void refresh_summaries() const;
 
   // --- updates (occupancy_integrate.cpp)
   void expand(Block& b);

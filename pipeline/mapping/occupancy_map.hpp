@@ -190,6 +190,13 @@ class OccupancyMap {
   // skipped. For OctoMap export (viewer-export), metrics and tests.
   void for_each_leaf(const std::function<void(const Leaf&)>& visit) const;
 
+  // For the planner, kept per block and refreshed only where blocks changed since the last
+  // call (cheap to ask once per plan): the box of every observed cell (voxels, or whole coarse
+  // blocks), and how many occupied voxels were never observed from within `distance` metres (a
+  // coarse occupied block counts as its 512 voxels).
+  Eigen::AlignedBox3f observed_bounds() const;
+  uint64_t occupied_beyond(float distance) const;
+
   size_t block_count() const;
   size_t fine_block_count() const;
   size_t memory_bytes() const;

@@ -298,6 +298,71 @@ const std::vector<Eigen::Vector3i>& OccupancyMap::frontiers() const {
 
 size_t OccupancyMap::frontier_count() const { return impl_->frontier_total; }
 
+void OccupancyMap::Impl::refresh_summaries() const {
+  // Blocks created since the last call start stale but may never have been marked (a block is
+  // created, then edited: refresh_masks marks it only if it was not stale already).
+  for (uint32_t bi = uint32_t(summaries.size()); bi < blocks.size(); ++bi)
+    summary_dirty.push_back(bi);
+  summaries.resize(blocks.size());
+  for (uint32_t bi : summary_dirty) {
+    const Block& b = blocks[bi];
+    b.summary_stale = false;
+    SurfaceSummary& s = summaries[bi];
+    s = SurfaceSummary{};
+    if (b.slab < 0) {
+      if (b.coarse.observed()) {
+        s.lo = Eigen::Vector3i::Zero();
+        s.hi = Eigen::Vector3i::Constant(7);
+        if (state(b.coarse) == Occupancy::kOccupied) {
+          s.coarse_occupied = kBlockVoxels;
+          s.coarse_dist = b.coarse.dist;
+        }
+      }
+      continue;
+    }
+    const Voxel* v = fine(b);
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      if (!v[i].observed()) continue;
+      const Eigen::Vector3i k(i & 7, (i >> 3) & 7, i >> 6);
+      s.lo = s.lo.cwiseMin(k);
+      s.hi = s.hi.cwiseMax(k);
+      if (state(v[i]) == Occupancy::kOccupied) s.occupied_dist.push_back(v[i].dist);
+    }
+    std::sort(s.occupied_dist.begin(), s.occupied_dist.end());
+  }
+  summary_dirty.clear();
+}
+
+Eigen::AlignedBox3f OccupancyMap::observed_bounds() const {
+  const Impl& m = *impl_;
+  m.refresh_summaries();
+  Eigen::AlignedBox3f box;
+  for (size_t bi = 0; bi < m.blocks.size(); ++bi) {
+    const SurfaceSummary& s = m.summaries[bi];
+    if ((s.hi.array() < s.lo.array()).any()) continue;
+    const Eigen::Vector3i base = m.blocks[bi].key * kBlockSide;
+    box.extend((base + s.lo).cast<float>() * m.res);
+    box.extend((base + s.hi + Eigen::Vector3i::Ones()).cast<float>() * m.res);
+  }
+  return box;
+}
+
+uint64_t OccupancyMap::occupied_beyond(float distance) const {
+  const Impl& m = *impl_;
+  m.refresh_summaries();
+  // Ranges are stored in centimetres, rounded: a range r is beyond `distance` when its stored
+  // value in metres is.
+  uint64_t n = 0;
+  for (const SurfaceSummary& s : m.summaries) {
+    if (s.coarse_occupied && dist_metres(s.coarse_dist) > distance) n += s.coarse_occupied;
+    if (s.occupied_dist.empty()) continue;
+    const auto it = std::partition_point(s.occupied_dist.begin(), s.occupied_dist.end(),
+                                         [&](uint16_t d) { return !(dist_metres(d) > distance); });
+    n += uint64_t(s.occupied_dist.end() - it);
+  }
+  return n;
+}
+
 void OccupancyMap::for_each_leaf(const std::function<void(const Leaf&)>& visit) const {
   const Impl& m = *impl_;
   std::vector<uint32_t> order(m.blocks.size());

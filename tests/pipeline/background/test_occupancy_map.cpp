@@ -471,5 +471,43 @@ TEST(OccupancyMap, RenderDepthSeesTheWalls) {
   EXPECT_GE(double(close) / double(valid), 0.95);
 }
 
+
+TEST(OccupancyMap, PlannerSummariesMatchBruteForceAfterEveryFrame) {
+  const Room room = cluttered_room(7);
+  OccupancyMapConfig cfg;
+  OccupancyMap map(cfg), replay(cfg);
+  const PinholeCamera cam;
+  const BackgroundDelta s0 = map.initialise_free_sphere({0.1f, 0.1f, 1.1f}, 0.6f);
+  ASSERT_TRUE(replay.apply_delta(s0.payload).is_ok());
+  int frame = 0;
+  for (const auto& T : random_poses(9, 6)) {
+    const Result<BackgroundDelta> d = map.integrate(testing::render(room, cam, T));
+    ASSERT_TRUE(d.is_ok());
+    ASSERT_TRUE(replay.apply_delta(d->payload).is_ok());
+    // Ask only every other frame: the summaries must catch up over several changes.
+    if (++frame % 2) continue;
+    Eigen::AlignedBox3f box;
+    std::vector<float> occupied;
+    map.for_each_leaf([&](const Leaf& l) {
+      if (!l.observed) return;
+      box.extend(l.centre - Eigen::Vector3f::Constant(0.5f * l.size));
+      box.extend(l.centre + Eigen::Vector3f::Constant(0.5f * l.size));
+      if (l.log_odds > cfg.occupied_threshold)
+        occupied.insert(occupied.end(), l.level == 0 ? 1 : 512, l.min_distance);
+    });
+    for (const OccupancyMap* m : {&map, &replay}) {
+      const Eigen::AlignedBox3f got = m->observed_bounds();
+      EXPECT_TRUE(got.min().isApprox(box.min(), 1e-5f)) << "frame " << frame;
+      EXPECT_TRUE(got.max().isApprox(box.max(), 1e-5f)) << "frame " << frame;
+      for (float dist : {0.0f, 0.5f, 1.0f, 2.0f, 3.0f, 100.0f}) {
+        const auto want = uint64_t(
+            std::count_if(occupied.begin(), occupied.end(), [&](float r) { return r > dist; }));
+        EXPECT_EQ(m->occupied_beyond(dist), want) << "frame " << frame << " distance " << dist;
+      }
+    }
+    EXPECT_GT(map.occupied_beyond(0.0f), 0u);
+  }
+}
+
 }  // namespace
 }  // namespace semexp::pipeline
