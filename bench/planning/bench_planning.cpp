@@ -1,20 +1,29 @@
-// One exploration planning iteration (n = 20) on a partially explored house-size map, one
-// core, with the time split into sampling, paths and raycasts (issue 5's target: <= 250 ms).
-// The map is the tests' analytic dense grid (10 x 10 x 3 m at 4 cm) until the real maps land.
+// One exploration planning iteration (n = 20) on a partially explored map, one core, with the
+// time split into sampling, paths and raycasts (issue 5's target: <= 250 ms), on two maps:
+//  - the real one: a simulated flight through the bundled AWS small house is recorded in this
+//    process and replayed up to --at seconds; the planner then plans from the MAV's last
+//    planning position on the pipeline's own maps (background, objects, history), exactly as
+//    during the flight;
+//  - the tests' analytic dense grid (10 x 10 x 3 m at 4 cm), a house-like layout.
 // The paper's scheme (one Informed RRT* query per candidate) runs in the same process as the
 // baseline of the shared tree; ratios are printed.
 //
-// Usage: bench_planning [repetitions (default 5)]
+// Usage: bench_planning [repetitions (default 5)] [--at SECONDS (default 30)]
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <string>
 #include <ctime>
 #include <memory>
 #include <vector>
 
+#include "bench/common/recorded_flight.hpp"
 #include "pipeline/planning/plan.hpp"
+#include "replay/replayer.hpp"
 #include "tests/pipeline/planning/analytic_map.hpp"
 
 namespace {
@@ -168,10 +177,112 @@ void print(const char* name, const Timing& t) {
       (unsigned long long)t.iterations, (unsigned long long)t.vertices, t.exact, t.approximate);
 }
 
+uint64_t thread_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return uint64_t(ts.tv_sec) * 1000000000ull + uint64_t(ts.tv_nsec);
+}
+
+// The real map: plan() on the pipeline's maps at `at` seconds of a recorded flight.
+bool real_map(int reps, double at) {
+  using namespace semexp;
+  bench::RecordedFlight flight;
+  const std::string log = bench::temp_log_path("semexp_bench_planning");
+  if (!bench::record_flight(log, at + 1.0, 1, flight)) return false;
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();
+  float yaw = 0.0f;
+  bool have_position = false;
+  replay::ReplayOptions o;
+  o.until_ns = uint64_t(at * 1e9);
+  o.pause_ns = {o.until_ns};
+  bool ok = true;
+  o.on_pause = [&](const pipeline::Pipeline& pipe, uint64_t) {
+    if (!have_position) {
+      std::fprintf(stderr, "no plan before %.1f s\n", at);
+      ok = false;
+      return;
+    }
+    const uint64_t v0 = thread_ns();
+    const auto view = pipeline::make_planning_map(pipe);
+    const double view_ms = double(thread_ns() - v0) / 1e6;
+    std::printf(
+        "AWS small house after %.1f s of flight: %zu frontier voxels, %zu objects, map view "
+        "%.2f ms\n",
+        at, pipe.background().frontier_count(), pipe.objects().objects().size(), view_ms);
+    for (const pipeline::PathMode mode :
+         {pipeline::PathMode::kSharedTree, pipeline::PathMode::kPerCandidate}) {
+      pipeline::PlannerConfig config = pipe.config().planner;
+      config.path_mode = mode;
+      std::vector<double> total;
+      std::vector<std::vector<double>> stages;
+      std::vector<std::string> names;
+      uint32_t candidates = 0, exact = 0;
+      for (int i = 0; i < reps; ++i) {
+        pipeline::PlannerState state;
+        state.position_W = position;
+        state.yaw = yaw;
+        state.iteration = uint64_t(1000 + i);
+        state.elapsed_time = float(at);
+        const uint64_t t0 = thread_ns();
+        auto p = pipeline::plan(*view, state, config, pipe.seed(), &thread_ns);
+        total.push_back(double(thread_ns() - t0) / 1e6);
+        if (!p) {
+          std::fprintf(stderr, "plan: %s\n", p.status().message().c_str());
+          ok = false;
+          return;
+        }
+        stages.resize(p->stats.wall_stages.size());
+        names.clear();
+        for (size_t k = 0; k < p->stats.wall_stages.size(); ++k) {
+          names.push_back(p->stats.wall_stages[k].first);
+          stages[k].push_back(double(p->stats.wall_stages[k].second) / 1e6);
+        }
+        candidates = uint32_t(p->candidates.size());
+        exact = p->stats.paths.exact;
+      }
+      std::printf("  %-26s plan() median %7.2f ms:", mode == pipeline::PathMode::kSharedTree
+                                                           ? "shared tree (default)"
+                                                           : "per candidate (baseline)",
+                  median(total));
+      for (size_t k = 0; k < names.size(); ++k)
+        std::printf(" %s %.2f", names[k].c_str(), median(stages[k]));
+      std::printf(" (%u candidates, %u exact paths)\n", candidates, exact);
+      if (mode == pipeline::PathMode::kSharedTree)
+        std::printf("  target plan() <= 250 ms: %s\n", median(total) <= 250.0 ? "met" : "NOT met");
+    }
+  };
+  auto r = replay::replay_log(log, o, [&](const pipeline::Pipeline&, const replay::LoggedCall& c) {
+    if (c.event.call() == semexp::PipelineEvent::CALL_PLAN) {
+      position = Eigen::Vector3f(float(c.event.mav_position().x()),
+                                 float(c.event.mav_position().y()),
+                                 float(c.event.mav_position().z()));
+      yaw = float(c.event.mav_yaw());
+      have_position = true;
+    }
+    return true;
+  });
+  std::filesystem::remove(log);
+  if (!r) {
+    std::fprintf(stderr, "replay: %s\n", r.status().message().c_str());
+    return false;
+  }
+  return ok;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::max(1, std::atoi(argv[1])) : 5;
+  int reps = 5;
+  double at = 30.0;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--at") && i + 1 < argc) {
+      at = std::atof(argv[++i]);
+    } else {
+      reps = std::max(1, std::atoi(argv[i]));
+    }
+  }
+  std::printf("thread CPU time, median of %d iterations\n", reps);
+  if (!real_map(reps, at)) return 1;
   auto t0 = CpuClock::now();
   auto map = make_house();
   std::printf(

@@ -550,12 +550,61 @@ Result<RecordHead> next_message_header(std::span<const uint8_t> chunk, size_t* p
 
 namespace {
 
-Status grow(std::vector<uint8_t>* out, size_t* cap_used, uint64_t limit) {
-  // Double the working size, never past the declared size.
-  size_t next = std::max<size_t>(out->size() * 2, 1 << 16);
-  next = static_cast<size_t>(std::min<uint64_t>(next, limit));
-  out->resize(next);
-  (void)cap_used;
+// One call of a streaming decompressor: continues the input where the last call stopped and
+// writes up to `cap` bytes at `dst`.
+struct Step {
+  size_t written = 0;
+  bool frame_complete = false;  // the decompressor is at the end of a frame
+  bool done = false;            // frame complete and the input used up as far as the codec goes
+  bool input_used_up = false;
+};
+
+// Runs `step` until the chunk is decompressed, growing `out` (never past `want`), and checks
+// that the data produces exactly `want` bytes and ends at the end of a frame. The same checks for
+// every codec.
+template <typename StepFn>
+Status drain(StepFn&& step, const char* codec, size_t want, std::vector<uint8_t>* out,
+             const Location& loc, uint64_t pos) {
+  size_t produced = 0;
+  for (;;) {
+    if (produced == out->size()) {
+      if (out->size() == want) {
+        // Output full: the frame must end here with nothing more to produce.
+        uint8_t probe = 0;
+        Result<Step> r = step(&probe, 1);
+        if (!r) return r.status();
+        if (r->written != 0) {
+          return bad(loc, pos,
+                     std::string(codec) + " chunk decompresses to more than its declared " +
+                         std::to_string(want) + " bytes",
+                     ErrorCode::kCorrupt);
+        }
+        if (!r->frame_complete) {
+          return bad(loc, pos, std::string(codec) + " chunk data ends inside a frame",
+                     ErrorCode::kCorrupt);
+        }
+        break;
+      }
+      // Double the working size, never past the declared size.
+      const size_t next = std::max<size_t>(out->size() * 2, 1 << 16);
+      out->resize(static_cast<size_t>(std::min<uint64_t>(next, want)));
+    }
+    Result<Step> r = step(out->data() + produced, out->size() - produced);
+    if (!r) return r.status();
+    produced += r->written;
+    if (r->done) break;
+    if (r->written == 0 && r->input_used_up && produced < out->size()) {
+      return bad(loc, pos, std::string(codec) + " chunk data ends inside a frame",
+                 ErrorCode::kCorrupt);
+    }
+  }
+  if (produced != want) {
+    return bad(loc, pos,
+               "chunk decompresses to " + std::to_string(produced) + " bytes but declares " +
+                   std::to_string(want),
+               ErrorCode::kCorrupt);
+  }
+  out->resize(produced);
   return {};
 }
 
@@ -581,49 +630,24 @@ Status decompress(std::string_view compression, std::span<const uint8_t> in,
     return {};
   }
   // Start from a size the input can plausibly produce; grow as output appears.
-  size_t initial = static_cast<size_t>(
-      std::min<uint64_t>(want, std::max<uint64_t>(uint64_t{in.size()} * 8, 1 << 16)));
-  out->resize(initial);
-  size_t produced = 0;
+  out->resize(static_cast<size_t>(
+      std::min<uint64_t>(want, std::max<uint64_t>(uint64_t{in.size()} * 8, 1 << 16))));
   if (compression == "zstd") {
     static thread_local ZSTD_DCtx* dctx = ZSTD_createDCtx();
     ZSTD_DCtx_reset(dctx, ZSTD_reset_session_only);
     ZSTD_inBuffer ib{in.data(), in.size(), 0};
-    for (;;) {
-      if (produced == out->size()) {
-        if (out->size() == want) {
-          // Output full: the frame must end here with nothing more to produce.
-          uint8_t probe = 0;
-          ZSTD_outBuffer ob{&probe, 1, 0};
-          size_t r = ZSTD_decompressStream(dctx, &ob, &ib);
-          if (ZSTD_isError(r)) {
-            return bad(loc, pos, std::string("zstd: ") + ZSTD_getErrorName(r), ErrorCode::kCorrupt);
-          }
-          if (ob.pos != 0) {
-            return bad(loc, pos,
-                       "zstd chunk decompresses to more than its declared " + std::to_string(want) +
-                           " bytes",
-                       ErrorCode::kCorrupt);
-          }
-          if (r != 0) {
-            return bad(loc, pos, "zstd chunk data ends inside a frame", ErrorCode::kCorrupt);
-          }
-          break;
-        }
-        SEMEXP_TRY(grow(out, nullptr, want));
-      }
-      ZSTD_outBuffer ob{out->data() + produced, out->size() - produced, 0};
-      size_t r = ZSTD_decompressStream(dctx, &ob, &ib);
+    auto step = [&](uint8_t* dst, size_t cap) -> Result<Step> {
+      ZSTD_outBuffer ob{dst, cap, 0};
+      const size_t r = ZSTD_decompressStream(dctx, &ob, &ib);
       if (ZSTD_isError(r)) {
         return bad(loc, pos, std::string("zstd: ") + ZSTD_getErrorName(r), ErrorCode::kCorrupt);
       }
-      produced += ob.pos;
-      if (r == 0 && ib.pos == ib.size) break;  // frame(s) complete
-      if (ob.pos == 0 && ib.pos == ib.size && produced < out->size()) {
-        return bad(loc, pos, "zstd chunk data ends inside a frame", ErrorCode::kCorrupt);
-      }
-    }
-  } else if (compression == "lz4") {
+      const bool used_up = ib.pos == ib.size;
+      return Step{ob.pos, r == 0, r == 0 && used_up, used_up};
+    };
+    return drain(step, "zstd", want, out, loc, pos);
+  }
+  if (compression == "lz4") {
     static thread_local LZ4F_dctx* dctx = [] {
       LZ4F_dctx* d = nullptr;
       LZ4F_createDecompressionContext(&d, LZ4F_VERSION);
@@ -631,53 +655,19 @@ Status decompress(std::string_view compression, std::span<const uint8_t> in,
     }();
     LZ4F_resetDecompressionContext(dctx);
     size_t in_pos = 0;
-    for (;;) {
-      if (produced == out->size()) {
-        if (out->size() == want) {
-          uint8_t probe = 0;
-          size_t dst = 1, src = in.size() - in_pos;
-          size_t r = LZ4F_decompress(dctx, &probe, &dst, in.data() + in_pos, &src, nullptr);
-          if (LZ4F_isError(r)) {
-            return bad(loc, pos, std::string("lz4: ") + LZ4F_getErrorName(r), ErrorCode::kCorrupt);
-          }
-          if (dst != 0) {
-            return bad(loc, pos,
-                       "lz4 chunk decompresses to more than its declared " + std::to_string(want) +
-                           " bytes",
-                       ErrorCode::kCorrupt);
-          }
-          in_pos += src;
-          if (r != 0)
-            return bad(loc, pos, "lz4 chunk data ends inside a frame", ErrorCode::kCorrupt);
-          break;
-        }
-        SEMEXP_TRY(grow(out, nullptr, want));
-      }
-      size_t dst = out->size() - produced, src = in.size() - in_pos;
-      size_t r =
-          LZ4F_decompress(dctx, out->data() + produced, &dst, in.data() + in_pos, &src, nullptr);
+    auto step = [&](uint8_t* dst, size_t cap) -> Result<Step> {
+      size_t written = cap, src = in.size() - in_pos;
+      const size_t r = LZ4F_decompress(dctx, dst, &written, in.data() + in_pos, &src, nullptr);
       if (LZ4F_isError(r)) {
         return bad(loc, pos, std::string("lz4: ") + LZ4F_getErrorName(r), ErrorCode::kCorrupt);
       }
-      produced += dst;
       in_pos += src;
-      if (r == 0) break;  // frame complete
-      if (in_pos == in.size() && dst == 0) {
-        return bad(loc, pos, "lz4 chunk data ends inside a frame", ErrorCode::kCorrupt);
-      }
-    }
-  } else {
-    return bad(loc, pos, "unsupported chunk compression \"" + std::string(compression) + "\"",
-               ErrorCode::kUnsupported);
+      return Step{written, r == 0, r == 0, in_pos == in.size()};
+    };
+    return drain(step, "lz4", want, out, loc, pos);
   }
-  if (produced != want) {
-    return bad(loc, pos,
-               "chunk decompresses to " + std::to_string(produced) + " bytes but declares " +
-                   std::to_string(want),
-               ErrorCode::kCorrupt);
-  }
-  out->resize(produced);
-  return {};
+  return bad(loc, pos, "unsupported chunk compression \"" + std::string(compression) + "\"",
+             ErrorCode::kUnsupported);
 }
 
 }  // namespace semexp::mcap::detail
