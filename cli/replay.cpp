@@ -74,7 +74,8 @@ int run_replay(const ReplayArgs& a) {
         static_cast<unsigned long long>(r->frames), static_cast<unsigned long long>(r->plans), span,
         r->wall_seconds, r->speed());
     std::printf("wall time by stage:");
-    for (const auto& [stage, ns] : r->wall_stages) std::printf(" %s %.2f s", stage.c_str(), double(ns) / 1e9);
+    for (const auto& [stage, ns] : r->wall_stages)
+      std::printf(" %s %.2f s", stage.c_str(), double(ns) / 1e9);
     std::printf("\n");
     if (r->divergence) {
       std::printf("%s\n", r->divergence->describe().c_str());

@@ -112,9 +112,7 @@ class PipelinePlanningMap final : public PlanningMap {
     return p_.history().image_at(p_W);
   }
 
-  uint64_t background_pending_count(float d_bg) const override {
-    return bg_.occupied_beyond(d_bg);
-  }
+  uint64_t background_pending_count(float d_bg) const override { return bg_.occupied_beyond(d_bg); }
 
  private:
   const Pipeline& p_;

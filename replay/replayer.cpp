@@ -202,8 +202,8 @@ uint64_t steady_ns() {
 
 void add_stages(pipeline::StageTimings& totals, const pipeline::StageTimings& stages) {
   for (const auto& [name, ns] : stages) {
-    auto it = std::find_if(totals.begin(), totals.end(),
-                           [&](const auto& t) { return t.first == name; });
+    auto it =
+        std::find_if(totals.begin(), totals.end(), [&](const auto& t) { return t.first == name; });
     if (it == totals.end()) {
       totals.emplace_back(name, ns);
     } else {
@@ -394,7 +394,8 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         ++result.plans;
         if (plan) {
           pipeline::StageTimings named;
-          for (const auto& [stage, ns] : plan->stats.wall_stages) named.emplace_back("plan." + stage, ns);
+          for (const auto& [stage, ns] : plan->stats.wall_stages)
+            named.emplace_back("plan." + stage, ns);
           add_stages(result.wall_stages, named);
         }
         t = steady_ns();

@@ -124,7 +124,8 @@ int main(int argc, char** argv) {
         const int v = int(sub - 512);
         const Eigen::Vector3i k = bk * 8 + Eigen::Vector3i(v & 7, (v >> 3) & 7, v >> 6);
         const Eigen::Vector3f p = before.voxel_centre(k);
-        olds.push_back({p, before.observed(p), before.log_odds(p), before.min_observed_distance(p)});
+        olds.push_back(
+            {p, before.observed(p), before.log_odds(p), before.min_observed_distance(p)});
       }
       (void)before.apply_delta(d->payload);
       for (const Old& o : olds) {

@@ -15,10 +15,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <string>
 #include <ctime>
+#include <filesystem>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "bench/common/recorded_flight.hpp"
@@ -240,9 +240,9 @@ bool real_map(int reps, double at) {
         candidates = uint32_t(p->candidates.size());
         exact = p->stats.paths.exact;
       }
-      std::printf("  %-26s plan() median %7.2f ms:", mode == pipeline::PathMode::kSharedTree
-                                                           ? "shared tree (default)"
-                                                           : "per candidate (baseline)",
+      std::printf("  %-26s plan() median %7.2f ms:",
+                  mode == pipeline::PathMode::kSharedTree ? "shared tree (default)"
+                                                          : "per candidate (baseline)",
                   median(total));
       for (size_t k = 0; k < names.size(); ++k)
         std::printf(" %s %.2f", names[k].c_str(), median(stages[k]));
@@ -253,9 +253,9 @@ bool real_map(int reps, double at) {
   };
   auto r = replay::replay_log(log, o, [&](const pipeline::Pipeline&, const replay::LoggedCall& c) {
     if (c.event.call() == semexp::PipelineEvent::CALL_PLAN) {
-      position = Eigen::Vector3f(float(c.event.mav_position().x()),
-                                 float(c.event.mav_position().y()),
-                                 float(c.event.mav_position().z()));
+      position =
+          Eigen::Vector3f(float(c.event.mav_position().x()), float(c.event.mav_position().y()),
+                          float(c.event.mav_position().z()));
       yaw = float(c.event.mav_yaw());
       have_position = true;
     }

@@ -35,11 +35,11 @@ int main(int argc, char** argv) {
   if (log.empty()) {
     log = bench::temp_log_path("semexp_bench_replay");
     if (!bench::record_flight(log, seconds, seed, flight)) return 1;
-    std::printf("recorded %.1f s of flight (%llu frames, %llu plans) in %.2f s wall: %.2fx real "
-                "time\n",
-                flight.sim_seconds, (unsigned long long)flight.frames,
-                (unsigned long long)flight.plans, flight.wall_seconds,
-                flight.sim_seconds / flight.wall_seconds);
+    std::printf(
+        "recorded %.1f s of flight (%llu frames, %llu plans) in %.2f s wall: %.2fx real "
+        "time\n",
+        flight.sim_seconds, (unsigned long long)flight.frames, (unsigned long long)flight.plans,
+        flight.wall_seconds, flight.sim_seconds / flight.wall_seconds);
   }
   for (const bool verify : {false, true}) {
     replay::ReplayOptions o;

@@ -79,13 +79,13 @@ inline bool block_in_range(const Eigen::Vector3i& b) {
 }
 
 struct Block {
-  Eigen::Vector3i key;        // block coordinates: voxel key >> 3
-  int32_t slab = -1;          // fine voxels at pool[slab * 512], or -1 when coarse
-  Voxel coarse;               // the value of every voxel while coarse
-  bool all_free = false;      // summary: every voxel observed and free
-  bool any_observed = false;  // summary
-  int16_t max_lo = 0;         // summary: maximum log-odds over observed voxels
-  uint32_t stamp = 0;         // scratch: last pass that visited the block
+  Eigen::Vector3i key;                // block coordinates: voxel key >> 3
+  int32_t slab = -1;                  // fine voxels at pool[slab * 512], or -1 when coarse
+  Voxel coarse;                       // the value of every voxel while coarse
+  bool all_free = false;              // summary: every voxel observed and free
+  bool any_observed = false;          // summary
+  int16_t max_lo = 0;                 // summary: maximum log-odds over observed voxels
+  uint32_t stamp = 0;                 // scratch: last pass that visited the block
   mutable bool summary_stale = true;  // the SurfaceSummary needs recomputing
   BlockMask free = kMaskNone, unknown = kMaskAll, frontier = kMaskNone;
 };
@@ -215,7 +215,7 @@ struct OccupancyMap::Impl {
   uint32_t stamp = 0;
   size_t frontier_total = 0;
   mutable std::vector<occupancy_detail::SurfaceSummary> summaries;  // by block index
-  mutable std::vector<uint32_t> summary_dirty;    // blocks with summary_stale set
+  mutable std::vector<uint32_t> summary_dirty;                      // blocks with summary_stale set
   mutable std::vector<Eigen::Vector3i> frontier_cache;
   mutable bool frontier_cache_valid = true;
 

@@ -9,12 +9,12 @@
 #include <vector>
 
 #include "common/result.hpp"
-#include "pipeline/stage_timer.hpp"
 #include "pipeline/planning/candidates.hpp"
 #include "pipeline/planning/gain.hpp"
 #include "pipeline/planning/paths.hpp"
 #include "pipeline/planning/planner_config.hpp"
 #include "pipeline/planning/planning_map.hpp"
+#include "pipeline/stage_timer.hpp"
 
 namespace semexp::pipeline {
 

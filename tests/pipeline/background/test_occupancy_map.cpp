@@ -471,7 +471,6 @@ TEST(OccupancyMap, RenderDepthSeesTheWalls) {
   EXPECT_GE(double(close) / double(valid), 0.95);
 }
 
-
 TEST(OccupancyMap, PlannerSummariesMatchBruteForceAfterEveryFrame) {
   const Room room = cluttered_room(7);
   OccupancyMapConfig cfg;
