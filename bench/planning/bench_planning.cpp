@@ -217,6 +217,7 @@ bool real_map(int reps, double at) {
       std::vector<std::vector<double>> stages;
       std::vector<std::string> names;
       uint32_t candidates = 0, exact = 0;
+      uint64_t iterations = 0, vertices = 0;
       for (int i = 0; i < reps; ++i) {
         pipeline::PlannerState state;
         state.position_W = position;
@@ -239,6 +240,8 @@ bool real_map(int reps, double at) {
         }
         candidates = uint32_t(p->candidates.size());
         exact = p->stats.paths.exact;
+        iterations = p->stats.paths.ompl_iterations;
+        vertices = p->stats.paths.tree_vertices;
       }
       std::printf("  %-26s plan() median %7.2f ms:",
                   mode == pipeline::PathMode::kSharedTree ? "shared tree (default)"
@@ -246,7 +249,9 @@ bool real_map(int reps, double at) {
                   median(total));
       for (size_t k = 0; k < names.size(); ++k)
         std::printf(" %s %.2f", names[k].c_str(), median(stages[k]));
-      std::printf(" (%u candidates, %u exact paths)\n", candidates, exact);
+      std::printf(" (%u candidates, %u exact paths, %llu RRT* iterations, %llu tree vertices)\n",
+                  candidates, exact, static_cast<unsigned long long>(iterations),
+                  static_cast<unsigned long long>(vertices));
       if (mode == pipeline::PathMode::kSharedTree)
         std::printf("  target plan() <= 250 ms: %s\n", median(total) <= 250.0 ? "met" : "NOT met");
     }

@@ -19,32 +19,44 @@ float box_distance2(const Eigen::Vector3f& p, const Eigen::Vector3f& lo,
   return d.squaredNorm();
 }
 
-// Distance from the segment a + t (b - a), t in [0, 1], to the box: convex in t, so a golden
-// section search finds the minimum.
+// Distance from the segment a + t (b - a), t in [0, 1], to the box, exactly: the squared
+// distance is a convex piecewise quadratic in t whose pieces end where a coordinate crosses a
+// face plane, so the minimum of each piece is found in closed form.
 float segment_box_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
                            const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
   const Eigen::Vector3f ab = b - a;
-  auto f = [&](float t) { return box_distance2(a + ab * t, lo, hi); };
-  float l = 0.0f, r = 1.0f;
-  constexpr float kG = 0.6180339887f;
-  float m1 = r - kG * (r - l), m2 = l + kG * (r - l);
-  float f1 = f(m1), f2 = f(m2);
-  for (int it = 0; it < 40 && r - l > 1e-6f; ++it) {
-    if (f1 < f2) {
-      r = m2;
-      m2 = m1;
-      f2 = f1;
-      m1 = r - kG * (r - l);
-      f1 = f(m1);
-    } else {
-      l = m1;
-      m1 = m2;
-      f1 = f2;
-      m2 = l + kG * (r - l);
-      f2 = f(m2);
+  float breaks[8];
+  int n = 0;
+  breaks[n++] = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    if (ab[k] == 0.0f) continue;
+    for (const float plane : {lo[k], hi[k]}) {
+      const float t = (plane - a[k]) / ab[k];
+      if (t > 0.0f && t < 1.0f) breaks[n++] = t;
     }
   }
-  return std::sqrt(std::min({f1, f2, f(0.0f), f(1.0f)}));
+  breaks[n++] = 1.0f;
+  for (int i = 1; i < n; ++i)  // insertion sort of at most 8 (std::sort trips -Warray-bounds)
+    for (int j = i; j > 0 && breaks[j] < breaks[j - 1]; --j) std::swap(breaks[j], breaks[j - 1]);
+  float best = box_distance2(a, lo, hi);
+  for (int i = 0; i + 1 < n; ++i) {
+    const float t0 = breaks[i], t1 = breaks[i + 1];
+    if (!(t1 > t0)) continue;
+    // On (t0, t1) each coordinate is below, inside or above the box throughout: the squared
+    // distance is sum over outside coordinates of (a + t ab - plane)^2.
+    const float tm = 0.5f * (t0 + t1);
+    float qa = 0.0f, qb = 0.0f;  // d2(t) = qa t^2 + 2 qb t + const
+    for (int k = 0; k < 3; ++k) {
+      const float x = a[k] + ab[k] * tm;
+      const float plane = x < lo[k] ? lo[k] : (x > hi[k] ? hi[k] : x);
+      if (plane == x) continue;
+      qa += ab[k] * ab[k];
+      qb += ab[k] * (a[k] - plane);
+    }
+    float t = qa > 0.0f ? std::clamp(-qb / qa, t0, t1) : t0;
+    best = std::min({best, box_distance2(a + ab * t, lo, hi), box_distance2(a + ab * t1, lo, hi)});
+  }
+  return std::sqrt(best);
 }
 
 float point_segment_distance(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
@@ -80,9 +92,9 @@ bool OccupancyMap::is_sphere_free(const Eigen::Vector3f& c, float radius) const 
         for (int z = lo.z(); z <= hi.z(); ++z)
           for (int y = lo.y(); y <= hi.y(); ++y)
             for (int x = lo.x(); x <= hi.x(); ++x) {
+              if (m.is_free(vox[voxel_index(x, y, z)])) continue;
               const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-              if (box_distance2(c, vlo, vlo + Eigen::Vector3f::Constant(res)) > r2) continue;
-              if (!m.is_free(vox[voxel_index(x, y, z)])) return false;
+              if (box_distance2(c, vlo, vlo + Eigen::Vector3f::Constant(res)) <= r2) return false;
             }
       }
   return true;
@@ -112,9 +124,11 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
           continue;
         if (!blk || blk->slab < 0) return false;
         const Voxel* vox = m.fine(*blk);
-        for (int z = 0; z < 8; ++z)
-          for (int y = 0; y < 8; ++y)
-            for (int x = 0; x < 8; ++x) {
+        // Only voxels inside the segment's box grown by the radius can be that close.
+        const Eigen::Vector3i vlo_i = (v0 - bk * 8).cwiseMax(0), vhi_i = (v1 - bk * 8).cwiseMin(7);
+        for (int z = vlo_i.z(); z <= vhi_i.z(); ++z)
+          for (int y = vlo_i.y(); y <= vhi_i.y(); ++y)
+            for (int x = vlo_i.x(); x <= vhi_i.x(); ++x) {
               if (m.is_free(vox[voxel_index(x, y, z)])) continue;
               const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
               const Eigen::Vector3f vc = vlo + Eigen::Vector3f::Constant(0.5f * res);

@@ -111,31 +111,50 @@ class SegmentValidator : public ob::MotionValidator {
 
 // The candidates as one OMPL goal: reached goals are recorded as the tree grows. With
 // report_success false the goal never tells OMPL it is satisfied (kSharedTree, see
-// PlannerConfig), so the planner keeps growing the tree towards the others.
+// PlannerConfig), so the planner keeps growing the tree towards the others. RRT* asks the goal
+// about every vertex it adds, so the goal also records, for each free goal, whether a new
+// vertex within the connection radius sees it along a free segment: the path that
+// path_from_tree() will read. The tree stops growing once every goal is reached or connectable
+// (goals that are not free never are: they keep the tree growing to the budget only when no
+// free goal is left).
 class CandidateGoals : public ob::GoalStates {
  public:
-  CandidateGoals(const ob::SpaceInformationPtr& si, bool report_success)
-      : ob::GoalStates(si), report_success_(report_success) {}
+  struct Connect {
+    const PlanningMap* map = nullptr;  // null: no connection checks (kPerCandidate)
+    float radius = 0.0f;
+    float connection_radius = 0.0f;
+  };
 
-  void add(const Eigen::Vector3f& p) {
+  CandidateGoals(const ob::SpaceInformationPtr& si, bool report_success, Connect connect)
+      : ob::GoalStates(si), report_success_(report_success), connect_(connect) {}
+
+  void add(const Eigen::Vector3f& p, bool free) {
     ob::State* s = si_->allocState();
     set_state(s, p);
     addState(s);
     si_->freeState(s);
     points_.push_back(p);
     reached_.push_back(false);
+    settled_.push_back(false);
+    if (free) ++wanted_;
+    free_.push_back(free);
   }
 
   bool isSatisfied(const ob::State* st, double* distance) const override {
     const Eigen::Vector3f p = to_eigen(st);
     double best = std::numeric_limits<double>::infinity();
     for (size_t i = 0; i < points_.size(); ++i) {
-      const double d = (points_[i] - p).norm();
+      const float d = (points_[i] - p).norm();
       if (d <= threshold_ && !reached_[i]) {
         reached_[i] = true;
         ++reached_count_;
+        settle(i);
+      } else if (!settled_[i] && free_[i] && connect_.map != nullptr &&
+                 d <= connect_.connection_radius &&
+                 connect_.map->is_segment_free(p, points_[i], connect_.radius)) {
+        settle(i);
       }
-      best = std::min(best, d);
+      best = std::min(best, double(d));
     }
     if (distance != nullptr) *distance = best;
     return report_success_ && best <= threshold_;
@@ -153,13 +172,26 @@ class CandidateGoals : public ob::GoalStates {
     }
   }
 
-  bool all_reached() const { return reached_count_ == points_.size(); }
+  // Every goal reached, or (with connection checks) every free goal reached or connectable.
+  bool done() const {
+    if (reached_count_ == points_.size()) return true;
+    return connect_.map != nullptr && wanted_ > 0 && settled_count_ == wanted_;
+  }
 
  private:
+  void settle(size_t i) const {
+    if (settled_[i] || !free_[i]) return;
+    settled_[i] = true;
+    ++settled_count_;
+  }
+
   bool report_success_;
+  Connect connect_;
   std::vector<Eigen::Vector3f> points_;
-  mutable std::vector<bool> reached_;
-  mutable size_t reached_count_ = 0;
+  std::vector<bool> free_;
+  size_t wanted_ = 0;
+  mutable std::vector<bool> reached_, settled_;
+  mutable size_t reached_count_ = 0, settled_count_ = 0;
   mutable size_t next_ = 0;
 };
 
@@ -204,19 +236,18 @@ OmplProblem make_problem(const PlanningMap& map, const Eigen::AlignedBox3f& box,
 }
 
 // Runs one Informed RRT* solve from start towards `goals`; returns the planner (for its tree).
-std::shared_ptr<og::InformedRRTstar> run_planner(const OmplProblem& prob,
-                                                 const Eigen::Vector3f& start,
-                                                 const std::vector<Eigen::Vector3f>& goals,
-                                                 bool report_success, const PlannerConfig& config,
-                                                 int budget, ob::ProblemDefinitionPtr* pdef_out,
-                                                 PathStats& stats) {
+std::shared_ptr<og::InformedRRTstar> run_planner(
+    const OmplProblem& prob, const Eigen::Vector3f& start,
+    const std::vector<Eigen::Vector3f>& goals, const std::vector<bool>& goals_free,
+    bool report_success, CandidateGoals::Connect connect, const PlannerConfig& config, int budget,
+    ob::ProblemDefinitionPtr* pdef_out, PathStats& stats) {
   auto pdef = std::make_shared<ob::ProblemDefinition>(prob.si);
   ob::State* s = prob.si->allocState();
   set_state(s, start);
   pdef->addStartState(s);
   prob.si->freeState(s);
-  auto goal = std::make_shared<CandidateGoals>(prob.si, report_success);
-  for (const auto& g : goals) goal->add(g);
+  auto goal = std::make_shared<CandidateGoals>(prob.si, report_success, connect);
+  for (size_t i = 0; i < goals.size(); ++i) goal->add(goals[i], goals_free[i]);
   goal->setThreshold(double(config.goal_threshold));
   pdef->setGoal(goal);
   pdef->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(prob.si));
@@ -224,14 +255,19 @@ std::shared_ptr<og::InformedRRTstar> run_planner(const OmplProblem& prob,
   auto planner = std::make_shared<og::InformedRRTstar>(prob.si);
   planner->setRange(double(config.planner_range));
   planner->setGoalBias(double(config.goal_bias));
+  // Rewiring over the neighbours within OMPL's shrinking RRT* radius (capped at the range)
+  // rather than the k nearest: in a sparse tree spread over a house the k nearest can be
+  // metres away, and checking those long segments was most of the planning time (a partly
+  // explored AWS house: paths 170 ms -> 42 ms a plan, the same vertices).
+  planner->setKNearest(false);
   planner->setProblemDefinition(pdef);
   planner->setup();
   // An iteration budget (the condition is evaluated once per RRT* iteration) or every goal
-  // reached; never wall-clock time.
+  // reached or connectable (see CandidateGoals); never wall-clock time.
   int checks = 0;
   const CandidateGoals* g = goal.get();
   ob::PlannerTerminationCondition ptc(
-      [&checks, budget, g] { return ++checks > budget || g->all_reached(); });
+      [&checks, budget, g] { return ++checks > budget || g->done(); });
   planner->solve(ptc);
   ++stats.planner_runs;
   stats.ompl_iterations += planner->numIterations();
@@ -488,9 +524,14 @@ void plan_with_ompl(const PlanningMap& map, const Eigen::Vector3f& start_W,
     // Goals that could not be shifted to free space stay in the goal set: they cannot be
     // reached, but goal-biased samples still grow the tree towards them.
     std::vector<Eigen::Vector3f> goals;
-    for (size_t i : to_plan) goals.push_back(out[i].goal_W);
-    auto planner = run_planner(prob, start_W, goals, /*report_success=*/false, config,
-                               config.ompl_iterations, nullptr, stats);
+    std::vector<bool> free;
+    for (size_t i : to_plan) {
+      goals.push_back(out[i].goal_W);
+      free.push_back(goal_free[i]);
+    }
+    const CandidateGoals::Connect connect{&map, R, config.connection_radius};
+    auto planner = run_planner(prob, start_W, goals, free, /*report_success=*/false, connect,
+                               config, config.ompl_iterations, nullptr, stats);
     const Tree tree = read_tree(*planner, prob.si, start_W);
     stats.tree_vertices += tree.p.size();
     if (tree.root >= 0) {
@@ -500,7 +541,8 @@ void plan_with_ompl(const PlanningMap& map, const Eigen::Vector3f& start_W,
   } else {
     for (size_t i : to_plan) {
       ob::ProblemDefinitionPtr pdef;
-      auto planner = run_planner(prob, start_W, {out[i].goal_W}, /*report_success=*/true, config,
+      auto planner = run_planner(prob, start_W, {out[i].goal_W}, {goal_free[i]},
+                                 /*report_success=*/true, CandidateGoals::Connect{}, config,
                                  config.ompl_iterations_per_candidate, &pdef, stats);
       ob::PlannerData pd(prob.si);
       planner->getPlannerData(pd);
