@@ -145,8 +145,18 @@ int run_campaign(const CampaignArgs& a) {
     const pid_t pid = fork();
     if (pid == 0) {
       const std::string err = run_one(r, a);
-      if (!err.empty()) std::ofstream(r.dir / "error.txt") << err << "\n";
+      std::error_code ec;
+      if (err.empty()) {
+        fs::remove(r.dir / "error.txt", ec);  // an earlier attempt's error no longer holds
+      } else {
+        std::ofstream(r.dir / "error.txt") << err << "\n";
+      }
       _exit(err.empty() ? 0 : 1);
+    }
+    if (pid < 0) {
+      std::fprintf(stderr, "semexp campaign: cannot start a process for %s\n", r.dir.c_str());
+      ++failed;
+      return;
     }
     active[pid] = i;
   };
@@ -160,7 +170,8 @@ int run_campaign(const CampaignArgs& a) {
     const RunSpec& r = runs[it->second];
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
     std::printf("%s %s seed %llu: %s\n", r.scene.c_str(), r.method.c_str(),
-                static_cast<unsigned long long>(r.seed), ok ? "ok" : "FAILED (error.txt)");
+                static_cast<unsigned long long>(r.seed),
+                ok ? "ok" : ("FAILED: " + (r.dir / "error.txt").string()).c_str());
     if (!ok) ++failed;
     active.erase(it);
   }

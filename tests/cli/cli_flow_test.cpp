@@ -1,0 +1,213 @@
+// End-to-end tests of `semexp metrics`, `semexp campaign` and `semexp report` (cli/*.cpp): the
+// built binary on short recorded flights of the bundled house, and on bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// A scratch folder per test (ctest runs tests in parallel).
+fs::path scratch() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const fs::path dir = fs::path(::testing::TempDir()) / "semexp_cli_tests" /
+                       (std::string(info->test_suite_name()) + "." + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+CliRun semexp(const std::vector<std::string>& args, const fs::path& dir) {
+  const std::string binary = SEMEXP_BINARY_DIR "/semexp";
+  if (!fs::exists(binary)) {
+    ADD_FAILURE() << binary << " is missing: build the `semexp` target first";
+    return {};
+  }
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  std::string cmd = "cd " + quote(SEMEXP_SOURCE_DIR) + " && " + quote(binary);
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += quote(a);
+  }
+  cmd += " >";
+  cmd += quote(out.string());
+  cmd += " 2>";
+  cmd += quote(err.string());
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+// A short flight of the bundled house, recorded into the test's scratch folder (each test runs
+// in its own process under ctest, so a shared file would be written by several at once).
+fs::path record_short_flight(const fs::path& dir) {
+  const fs::path p = dir / "run.mcap";
+  const CliRun r =
+      semexp({"record", "--quiet", "--seed", "3", "--max-time", "4", "-o", p.string()}, dir);
+  EXPECT_EQ(r.code, 0) << r.err;
+  return p;
+}
+
+TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
+  const fs::path dir = scratch();
+  const fs::path log = record_short_flight(dir);
+  const fs::path csv = dir / "series.csv", mj = dir / "metrics.json";
+  const CliRun r = semexp({"metrics", log.string(), "--json", "--every", "1", "-o", csv.string(),
+                           "--metrics-json", mj.string()},
+                          dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"explored_volume_m3", "objects_found", "objects_total", "accuracy_bg_m",
+                          "accuracy_obj_m", "completeness_bg", "completeness_obj",
+                          "observed_bg_within_d_bg", "observed_obj_within_d_obj"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["objects_total"].get<double>(), 8.0);  // the house's eight chairs
+  EXPECT_GT(j["explored_volume_m3"].get<double>(), 10.0);
+  for (const char* key : {"objects_found", "completeness_bg", "completeness_obj",
+                          "observed_bg_within_d_bg", "observed_obj_within_d_obj"}) {
+    const double v = j[key].get<double>();
+    EXPECT_TRUE(v >= 0.0 && v <= 1.0) << key << " = " << v;
+  }
+  // Four seconds of log at one sample a second: the start, every second, and the end.
+  const auto& t = j["series"]["time_s"];
+  ASSERT_GE(t.size(), 4u);
+  for (size_t i = 1; i < t.size(); ++i) EXPECT_GT(t[i].get<double>(), t[i - 1].get<double>());
+  EXPECT_EQ(j["series"]["explored_volume_m3"].size(), t.size());
+  // The CSV holds the same series: a header and one line per sample.
+  std::istringstream lines(slurp(csv));
+  std::string header;
+  std::getline(lines, header);
+  EXPECT_NE(header.find("explored_volume_m3"), std::string::npos) << header;
+  size_t rows = 0;
+  for (std::string line; std::getline(lines, line);) rows += line.empty() ? 0 : 1;
+  EXPECT_EQ(rows, t.size());
+  EXPECT_TRUE(fs::exists(mj));
+  // Same log, same numbers.
+  const CliRun again = semexp({"metrics", log.string(), "--json", "--every", "1"}, dir);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+}
+
+TEST(CliMetrics, BadInputNamesItAndExitsTwo) {
+  const fs::path dir = scratch();
+  const fs::path log = record_short_flight(dir);
+  const fs::path missing = dir / "missing.mcap";
+  CliRun r = semexp({"metrics", missing.string()}, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(missing.string()), std::string::npos) << r.err;
+
+  const fs::path junk = dir / "junk.mcap";
+  std::ofstream(junk) << "not a log at all";
+  r = semexp({"metrics", junk.string()}, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find(junk.string()), std::string::npos) << r.err;
+
+  const fs::path not_scene = dir / "no_scene";
+  fs::create_directories(not_scene);
+  r = semexp({"metrics", log.string(), "--gt", not_scene.string()}, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no_scene"), std::string::npos) << r.err;
+
+  r = semexp({"metrics", log.string(), "--every", "-1"}, dir);
+  EXPECT_NE(r.code, 0);
+}
+
+TEST(CliCampaign, RunsEveryFlightRecordsFailuresResumesAndReports) {
+  const fs::path dir = scratch();
+  const fs::path out = dir / "campaign";
+  const std::vector<std::string> args = {"campaign",
+                                         "--scenes",
+                                         "data/scenes/aws_small_house",
+                                         (dir / "no_such_scene").string(),
+                                         "--methods",
+                                         "semantic,classic",
+                                         "--seeds",
+                                         "1",
+                                         "--max-time",
+                                         "2",
+                                         "-j",
+                                         "2",
+                                         "-o",
+                                         out.string()};
+  CliRun r = semexp(args, dir);
+  // Two flights of the missing scene fail; they do not stop the others.
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("4 runs: 0 kept from before, 2 failed"), std::string::npos) << r.out;
+  for (const char* method : {"semantic", "classic"}) {
+    const fs::path ok = out / "runs" / ("aws_small_house-" + std::string(method) + "-1");
+    EXPECT_TRUE(fs::exists(ok / "metrics.json")) << ok;
+    EXPECT_TRUE(fs::exists(ok / "run.mcap")) << ok;
+    EXPECT_FALSE(fs::exists(ok / "error.txt")) << ok;
+    const fs::path bad = out / "runs" / ("no_such_scene-" + std::string(method) + "-1");
+    ASSERT_TRUE(fs::exists(bad / "error.txt")) << bad;
+    EXPECT_NE(slurp(bad / "error.txt").find("record exited with 2"), std::string::npos);
+    EXPECT_NE(slurp(bad / "output.txt").find("no_such_scene"), std::string::npos)
+        << slurp(bad / "output.txt");
+  }
+  ASSERT_TRUE(fs::exists(out / "report.html"));
+  const auto report = nlohmann::json::parse(slurp(out / "report.json"));
+  EXPECT_NE(report.dump().find("semantic"), std::string::npos);
+  EXPECT_NE(report.dump().find("classic"), std::string::npos);
+
+  // Resumed: the finished runs are kept as they are, the failed ones are tried again.
+  const fs::path kept = out / "runs" / "aws_small_house-semantic-1" / "run.mcap";
+  const auto stamp = fs::last_write_time(kept);
+  const std::string before = slurp(kept);
+  r = semexp(args, dir);
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("4 runs: 2 kept from before, 2 failed"), std::string::npos) << r.out;
+  EXPECT_EQ(fs::last_write_time(kept), stamp);
+  EXPECT_EQ(slurp(kept), before);
+
+  // semexp report over the campaign folder gives the same runs.
+  const fs::path html = dir / "again.html";
+  r = semexp({"report", out.string(), "-o", html.string()}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 runs"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "again.csv"));
+  EXPECT_TRUE(fs::exists(dir / "again.json"));
+}
+
+TEST(CliCampaign, BadArgumentsAreRefusedBeforeAnyFlight) {
+  const fs::path dir = scratch();
+  const fs::path out = dir / "campaign";
+  for (const auto& bad : std::vector<std::vector<std::string>>{
+           {"--seeds", "5-1"}, {"--seeds", "x"}, {"--methods", "semantic,greedy"}, {"-j", "0"}}) {
+    std::vector<std::string> args = {"campaign", "-o", out.string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const CliRun r = semexp(args, dir);
+    EXPECT_EQ(r.code, 2) << bad[0] << " " << bad[1] << ": " << r.err;
+    EXPECT_NE(r.err.find(bad[0]), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out / "runs")) << bad[0] << " " << bad[1];
+  }
+}
+
+}  // namespace
