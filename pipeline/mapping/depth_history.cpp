@@ -215,7 +215,7 @@ Status DepthHistory::apply_delta(const DepthHistoryDelta& delta) {
 }
 
 uint64_t DepthHistory::digest() const {
-  uint64_t h = 0xcbf29ce484222325ull;
+  uint64_t h = kFnv1a64Offset;
   for (const auto& [k, img] : cells_) {
     const int32_t xyz[3] = {std::get<0>(k), std::get<1>(k), std::get<2>(k)};
     h = fnv1a64(reinterpret_cast<const uint8_t*>(xyz), sizeof xyz, h);

@@ -31,15 +31,6 @@ Status corrupt(size_t offset, const std::string& what) {
 }
 }  // namespace
 
-uint64_t fnv1a64(std::span<const uint8_t> bytes) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (uint8_t b : bytes) {
-    h ^= b;
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
-
 void put_varint(std::vector<uint8_t>& out, uint64_t v) {
   while (v >= 0x80) {
     out.push_back(uint8_t(v) | 0x80);

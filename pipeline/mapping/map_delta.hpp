@@ -20,12 +20,10 @@
 #include <span>
 #include <vector>
 
+#include "common/fnv1a.hpp"
 #include "common/result.hpp"
 
 namespace semexp::pipeline {
-
-// FNV-1a, 64 bit, over `bytes`: the digest logged beside (or instead of) a delta.
-uint64_t fnv1a64(std::span<const uint8_t> bytes);
 
 // Appends v as an unsigned LEB128 varint.
 void put_varint(std::vector<uint8_t>& out, uint64_t v);

@@ -77,7 +77,8 @@ struct Reader {
   }
 };
 
-void put_entry_fields(std::vector<uint8_t>& o, const ObjectDeltaEntry& e) {
+// The entry's fields before its payload.
+void put_entry_header(std::vector<uint8_t>& o, const ObjectDeltaEntry& e) {
   put_u32(o, e.object_id);
   put_varint(o, e.class_name.size());
   o.insert(o.end(), e.class_name.begin(), e.class_name.end());
@@ -86,20 +87,15 @@ void put_entry_fields(std::vector<uint8_t>& o, const ObjectDeltaEntry& e) {
   const bool empty = e.extent.isEmpty();
   for (int a = 0; a < 3; ++a) put_f32(o, empty ? 0.0f : e.extent.min()[a]);
   for (int a = 0; a < 3; ++a) put_f32(o, empty ? -1.0f : e.extent.max()[a]);
+}
+
+void put_entry_fields(std::vector<uint8_t>& o, const ObjectDeltaEntry& e) {
+  put_entry_header(o, e);
   put_varint(o, e.payload.size());
   o.insert(o.end(), e.payload.begin(), e.payload.end());
 }
 
 }  // namespace
-
-uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed) {
-  uint64_t h = seed;
-  for (size_t i = 0; i < size; ++i) {
-    h ^= data[i];
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
 
 std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,
                                            size_t* voxel_count) {
@@ -195,23 +191,12 @@ Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
   return Status::ok();
 }
 
-uint64_t fnv1a64_words(const uint8_t* data, size_t size, uint64_t h) {
-  size_t i = 0;
-  for (; i + 8 <= size; i += 8) {
-    uint64_t w = 0;
-    for (int k = 0; k < 8; ++k) w |= uint64_t(data[i + size_t(k)]) << (8 * k);
-    h ^= w;
-    h *= 0x100000001b3ull;
-    h ^= h >> 29;
-  }
-  return fnv1a64(data + i, size - i, h);
-}
-
 uint64_t entry_digest(const ObjectDeltaEntry& e) {
-  ObjectDeltaEntry header = e;
-  header.payload.clear();
+  // The header fields as put_entry_fields() writes them for an empty payload (no copy of the
+  // payload), then its size; the payload itself goes through fnv1a64_words.
   std::vector<uint8_t> o;
-  put_entry_fields(o, header);
+  put_entry_header(o, e);
+  put_varint(o, 0);
   put_u64(o, e.payload.size());
   return fnv1a64_words(e.payload.data(), e.payload.size(), fnv1a64(o.data(), o.size()));
 }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "common/fnv1a.hpp"
 #include "common/result.hpp"
 #include "pipeline/mapping/object_map.hpp"
 
@@ -35,11 +36,6 @@ struct ObjectsDelta {
   std::vector<ObjectDeltaEntry> entries;  // ascending object_id
   uint64_t digest = 0;                    // FNV-1a 64 over version and the entry digests
 };
-
-uint64_t fnv1a64(const uint8_t* data, size_t size, uint64_t seed = 0xcbf29ce484222325ull);
-// The same over little-endian 64-bit words (bytes for the tail), with an extra shift-xor per
-// word: for large payloads, eight times fewer multiplications.
-uint64_t fnv1a64_words(const uint8_t* data, size_t size, uint64_t seed);
 
 // Payload of the changed voxels of `blocks` (sorted by coordinate, as changed_blocks() gives).
 std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Block*>& blocks,

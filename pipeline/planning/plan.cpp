@@ -6,6 +6,7 @@
 #include <cstring>
 #include <string>
 
+#include "common/fnv1a.hpp"
 #include "pipeline/planning/rng.hpp"
 
 namespace semexp::pipeline {
@@ -237,14 +238,7 @@ std::vector<uint8_t> serialize(const Plan& p) {
   return w.take();
 }
 
-uint64_t digest(const Plan& p) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (uint8_t b : serialize(p)) {
-    h ^= b;
-    h *= 0x100000001b3ull;
-  }
-  return h;
-}
+uint64_t digest(const Plan& p) { return fnv1a64(serialize(p)); }
 
 Result<Plan> Planner::next(const PlanningMap& map, const Eigen::Vector3f& position_W, float yaw,
                            float elapsed_time, StageClock clock) {
