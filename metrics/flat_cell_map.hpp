@@ -16,6 +16,18 @@ namespace semexp::metrics {
 // (cells beyond +-2^40 alias in the keys, which only adds candidates).
 inline int64_t cell_coord(float v) { return int64_t(std::clamp(std::floor(v), -1.0e12f, 1.0e12f)); }
 
+// The 63-bit key of cell (x, y, z): 21 bits per axis, offset so that negative cells map to
+// positive values. Coordinates beyond +-2^20 cells wrap around, which only adds candidates to a
+// grid query (every candidate is checked by its exact distance), never hides one.
+inline uint64_t cell_key(int64_t x, int64_t y, int64_t z) {
+  constexpr int64_t kAxisBits = 21;
+  constexpr int64_t kAxisMask = (int64_t(1) << kAxisBits) - 1;
+  constexpr int64_t kAxisOffset = int64_t(1) << (kAxisBits - 1);
+  return (uint64_t((x + kAxisOffset) & kAxisMask) << (2 * kAxisBits)) |
+         (uint64_t((y + kAxisOffset) & kAxisMask) << kAxisBits) |
+         uint64_t((z + kAxisOffset) & kAxisMask);
+}
+
 class FlatCellMap {
  public:
   struct Slot {

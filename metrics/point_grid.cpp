@@ -6,20 +6,8 @@
 #include <numeric>
 
 namespace semexp::metrics {
-namespace {
-// 21 bits per axis, offset so that negative cells map to positive values. With cells of 1 cm
-// this spans +-10 km; coordinates beyond wrap around, which only costs a wasted candidate
-// (every candidate is checked by its exact distance).
-constexpr int64_t kAxisBits = 21;
-constexpr int64_t kAxisMask = (int64_t(1) << kAxisBits) - 1;
-constexpr int64_t kAxisOffset = int64_t(1) << (kAxisBits - 1);
-}  // namespace
 
-uint64_t PointGrid::key(int64_t x, int64_t y, int64_t z) const {
-  return (uint64_t((x + kAxisOffset) & kAxisMask) << (2 * kAxisBits)) |
-         (uint64_t((y + kAxisOffset) & kAxisMask) << kAxisBits) |
-         uint64_t((z + kAxisOffset) & kAxisMask);
-}
+uint64_t PointGrid::key(int64_t x, int64_t y, int64_t z) const { return cell_key(x, y, z); }
 
 PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
     : radius_(radius), inv_cell_(1.0f / radius) {
@@ -30,10 +18,11 @@ PointGrid::PointGrid(std::span<const Eigen::Vector3f> points_W, float radius)
     const Eigen::Vector3f c = points_W[i] * inv_cell_;
     keys[i] = key(cell_coord(c.x()), cell_coord(c.y()), cell_coord(c.z()));
   }
+  std::vector<std::pair<uint64_t, uint32_t>> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = {keys[i], uint32_t(i)};
+  std::sort(order.begin(), order.end());
   index_.resize(n);
-  std::iota(index_.begin(), index_.end(), 0u);
-  std::stable_sort(index_.begin(), index_.end(),
-                   [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  for (size_t k = 0; k < n; ++k) index_[k] = order[k].second;
   points_.resize(n);
   for (size_t k = 0; k < n; ++k) points_[k] = points_W[index_[k]];
   size_t distinct = 0;

@@ -42,16 +42,6 @@ using Tree = CGAL::AABB_tree<Traits>;
 constexpr int kMaxCellsPerTriangle = 64;
 constexpr int kLevelFactor = 8;          // cell size ratio between the two grid levels
 constexpr int64_t kMaxRing[2] = {3, 4};  // rings scanned per level before giving up
-constexpr int64_t kAxisBits = 21;
-constexpr int64_t kAxisMask = (int64_t(1) << kAxisBits) - 1;
-constexpr int64_t kAxisOffset = int64_t(1) << (kAxisBits - 1);
-
-// Coordinates beyond +-2^20 cells wrap around: that only adds candidates, never hides one.
-uint64_t cell_key(int64_t x, int64_t y, int64_t z) {
-  return (uint64_t((x + kAxisOffset) & kAxisMask) << (2 * kAxisBits)) |
-         (uint64_t((y + kAxisOffset) & kAxisMask) << kAxisBits) |
-         uint64_t((z + kAxisOffset) & kAxisMask);
-}
 
 // Squared distance from p to triangle (a, b, c): the closest point by Voronoi regions
 // (Ericson, Real-Time Collision Detection, 5.1.5), in double.
