@@ -63,19 +63,20 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
     const float foot = 0.5f * std::sqrt(2.0f) * r;  // circumscribed half-width of a voxel face
     const Eigen::Vector3f dx = R_CW.col(0) * r, dy = R_CW.col(1) * r, dz = R_CW.col(2) * r;
     const uint32_t id = obj->id();
-    for (const Eigen::Vector3i& bc : obj->sorted_block_coords()) {
-      const ObjectMap::Block& blk = *obj->block(bc);
-      const Eigen::Vector3f corner_W = bc.cast<float>() * (r * float(B));
+    // Blocks in storage order: the result does not depend on the order (see below).
+    obj->for_each_block([&](const ObjectMap::Block& blk) {
+      const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * float(B));
       const Eigen::Vector3f c_C = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r * B));
-      if (c_C.z() + rad < z_near) continue;
+      if (c_C.z() + rad < z_near) return;
       if (c_C.z() - rad > z_near) {
-        const float zn = c_C.z() - rad;
-        if (cam.fx * (c_C.x() - rad) / zn + cam.cx > float(W) + 1 &&
-            cam.fx * (c_C.x() - rad) / (c_C.z() + rad) + cam.cx > float(W) + 1)
-          continue;
-        if (cam.fx * (c_C.x() + rad) / zn + cam.cx < -1 &&
-            cam.fx * (c_C.x() + rad) / (c_C.z() + rad) + cam.cx < -1)
-          continue;
+        // The block's bounding sphere wholly beside the image, in u or in v.
+        const float zn = c_C.z() - rad, zf = c_C.z() + rad;
+        auto beside = [&](float a, float f, float c, int size) {
+          return (f * (a - rad) / zn + c > float(size) + 1 &&
+                  f * (a - rad) / zf + c > float(size) + 1) ||
+                 (f * (a + rad) / zn + c < -1 && f * (a + rad) / zf + c < -1);
+        };
+        if (beside(c_C.x(), cam.fx, cam.cx, W) || beside(c_C.y(), cam.fy, cam.cy, H)) return;
       }
       const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
       for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
@@ -103,7 +104,7 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
           }
         }
       }
-    }
+    });
   }
   const bool have_bg = !background_depth.empty();
   for (int y = 0; y < H; ++y) {

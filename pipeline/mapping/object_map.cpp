@@ -261,6 +261,7 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
 
 size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
                             int x1, int y1) {
+  const int16_t kFreeTsdf = ObjectVoxel::quantize_tsdf(1.0f);
   const PinholeCamera& cam = frame.camera;
   const Eigen::Isometry3f T_CW = frame.T_WC.inverse();
   const Eigen::Matrix3f R_CW = T_CW.linear();
@@ -281,6 +282,9 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
   constexpr int kTile = 8;
   const int tw = (x1 - x0 + kTile - 1) / kTile, th = (y1 - y0 + kTile - 1) / kTile;
   std::vector<float> tile_max(size_t(tw) * size_t(th), 0.0f);
+  // And the smallest (infinity = none): a block wholly more than the truncation in front of
+  // every depth in its footprint only sees free measurements.
+  std::vector<float> tile_min(size_t(tw) * size_t(th), std::numeric_limits<float>::infinity());
   for (int y = y0; y < y1; ++y) {
     const size_t row = size_t(y) * size_t(labels.width);
     float* trow = &tile_max[size_t((y - y0) / kTile) * size_t(tw)];
@@ -290,6 +294,8 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       if (!(d >= cam.d_min && d <= cam.d_max)) continue;
       float& t = trow[(x - x0) / kTile];
       t = std::max(t, d);
+      float& t_min = tile_min[size_t(&t - tile_max.data())];
+      t_min = std::min(t_min, d);
     }
   }
 
@@ -315,13 +321,23 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       by1 = std::min(y1, int(std::ceil(hi(c_C.y(), cam.fy, cam.cy))) + 1);
       if (bx0 >= bx1 || by0 >= by1) continue;
     }
-    float dmax = 0.0f;
+    float dmax = 0.0f, dmin = std::numeric_limits<float>::infinity();
     for (int ty = (by0 - y0) / kTile; ty <= (by1 - 1 - y0) / kTile; ++ty) {
       for (int tx = (bx0 - x0) / kTile; tx <= (bx1 - 1 - x0) / kTile; ++tx) {
         dmax = std::max(dmax, tile_max[size_t(ty) * size_t(tw) + size_t(tx)]);
+        dmin = std::min(dmin, tile_min[size_t(ty) * size_t(tw) + size_t(tx)]);
       }
     }
     if (dmax == 0.0f || c_C.z() - rad > dmax + trunc) continue;
+    // In front of every depth by more than the truncation: every voxel that gets a measurement
+    // has sdf >= d - z > trunc, which leaves a voxel already held free unchanged (below). A
+    // block of only such voxels needs no projection at all.
+    if (c_C.z() + rad + trunc < dmin &&
+        std::all_of(blk.voxels.begin(), blk.voxels.end(), [kFreeTsdf](const ObjectVoxel& v) {
+          return v.tsdf == kFreeTsdf && v.weight > 0;
+        })) {
+      continue;
+    }
     const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
     int i = 0;
     for (int z = 0; z < kBlockSize; ++z) {
@@ -344,6 +360,11 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
           const float sdf = (d - p.z()) * range * inv_z;
           if (sdf < -trunc) continue;
           ObjectVoxel& vox = blk.voxels[size_t(i)];
+          // A voxel already held at the truncation distance (free) that is measured free again
+          // is left as it is: counting such measurements in its weight would change every voxel
+          // in front of the surface at every frame (the deltas) and only make a later surface
+          // measurement there move it more slowly.
+          if (sdf >= trunc && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
           const ObjectVoxel before = vox;
           const float w = float(vox.weight);
           const float inv_w1 = 1.0f / (w + 1.0f);

@@ -128,6 +128,11 @@ class ObjectMap {
   const Block* block(const Eigen::Vector3i& b) const;
   size_t block_count() const { return blocks_.size(); }
   std::vector<Eigen::Vector3i> sorted_block_coords() const;  // lexicographic (x, y, z)
+  // Every block, in storage order (which depends on the history: for order-free uses).
+  template <typename F>
+  void for_each_block(F&& f) const {
+    for (const auto& b : blocks_) f(*b);
+  }
   Eigen::Vector3f voxel_centre(const Eigen::Vector3i& v) const {
     return (v.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * resolution_;
   }

@@ -129,6 +129,9 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
   }
 
   std::vector<std::unique_ptr<ObjectMap>> created;
+  // Reserved: growing would copy the entries, payloads and all (Eigen's box has no noexcept
+  // move, so neither has the entry).
+  update.delta.entries.reserve(jobs.size());
   for (const Job& job : jobs) {
     // Labels: detection mask = foreground; the object's rendered pixels outside it =
     // background (or no-foreground for an undetected object).
