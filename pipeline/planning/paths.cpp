@@ -477,6 +477,14 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
   const float R = config.robot_radius;
   std::vector<CandidatePath> out(goals_W.size());
   stats.start_free = map.is_sphere_free(start_W, R);
+  Eigen::Vector3f from_W = start_W;  // where OMPL plans from (see plan_paths in paths.hpp)
+  if (!stats.start_free) {
+    const auto escape = shift_to_free(map, start_W, start_W, R, 2.0f * R);
+    if (escape && map.is_segment_free(start_W, *escape, 0.5f * R)) {
+      from_W = *escape;
+      stats.start_escaped = true;
+    }
+  }
 
   // Goals: shifted to free space where needed; the trivial ones need no planner.
   std::vector<bool> goal_free(goals_W.size(), false);
@@ -497,17 +505,26 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
       if ((*shifted - goals_W[i]).norm() > 0) ++stats.goals_shifted;
       c.goal_W = *shifted;
     }
-    if (stats.start_free) to_plan.push_back(i);
+    if (stats.start_free || stats.start_escaped) to_plan.push_back(i);
   }
   if (to_plan.empty()) return out;
 
   OmplSession session(ompl_seed);
   try {
-    plan_with_ompl(map, start_W, to_plan, goal_free, config, box, out, stats);
+    box.extend(from_W);
+    plan_with_ompl(map, from_W, to_plan, goal_free, config, box, out, stats);
   } catch (const std::exception& e) {
     return error(ErrorCode::kInternal, std::string("plan_paths: OMPL failed: ") + e.what());
   }
   stats.ompl_messages = session.messages();
+  if (stats.start_escaped) {
+    for (size_t i : to_plan) {
+      CandidatePath& c = out[i];
+      if (!c.found) continue;
+      c.vertices.insert(c.vertices.begin(), start_W);
+      c.length += (from_W - start_W).norm();
+    }
+  }
   return out;
 }
 

@@ -35,6 +35,7 @@ struct CandidatePath {
 // Counts, not times (pipeline/ reads no clock).
 struct PathStats {
   bool start_free = false;
+  bool start_escaped = false;    // the start was not free: paths begin with a move to free space
   uint32_t planner_runs = 0;     // OMPL solve() calls
   uint64_t ompl_iterations = 0;  // RRT* iterations over all runs
   uint64_t tree_vertices = 0;    // tree vertices over all runs
@@ -59,7 +60,10 @@ std::optional<Eigen::Vector3f> shift_to_free(const PlanningMap& map, const Eigen
 bool path_is_free(const PlanningMap& map, std::span<const Eigen::Vector3f> vertices, float radius);
 
 // Plans from start_W to every goal (config.path_mode says how; see PlannerConfig). A goal equal
-// to the start gets the one-vertex path. Goals that are not free are first shifted with
+// to the start gets the one-vertex path. A start that is not free (the map grew around the
+// MAV, or it drifted off its path) is left by the shortest straight move, of at most 2R, to a
+// free position (the segment checked with R / 2: the MAV is there, so its core is clear); the
+// paths then begin with that move. Goals that are not free are first shifted with
 // shift_to_free(max_goal_shift); all paths stay within the sampling bounds (extended to hold
 // the start and the goals). Fails only on bad input (non-finite positions, bad bounds).
 Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 #include <string>
 
 #include "common/fnv1a.hpp"
@@ -113,14 +114,28 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     out.candidates.push_back(std::move(c));
   }
 
-  // The best utility wins; ties go to the lowest index (the current position first).
+  // The best utility wins; ties go to the lowest index (the current position first). Staying
+  // where the MAV is and looking where it looks (within one gain image column) is no plan: that
+  // view has just been integrated, and what gain it keeps no further look from here removes
+  // (surfaces out of reach of the sensor, say), so choosing it again would repeat the same
+  // plan for ever. It wins only when nothing else is reachable.
+  const float column = 2.0f * std::numbers::pi_v<float> / float(config.gain_width);
+  auto standing_still = [&](const Candidate& c) {
+    return c.source == CandidateSource::kCurrent && c.path_length == 0.0f &&
+           std::abs(wrap_angle(c.yaw - state.yaw)) < column;
+  };
   out.chosen = 0;
   float best_gain = 0.0f;
+  bool chosen_ok = false;
   for (size_t i = 0; i < out.candidates.size(); ++i) {
     const Candidate& c = out.candidates[i];
     if (!c.reachable) continue;
     best_gain = std::max(best_gain, c.gain);
-    if (c.utility > out.candidates[size_t(out.chosen)].utility) out.chosen = int(i);
+    if (standing_still(c)) continue;
+    if (!chosen_ok || c.utility > out.candidates[size_t(out.chosen)].utility) {
+      out.chosen = int(i);
+      chosen_ok = true;
+    }
   }
 
   timer.lap("gains");
