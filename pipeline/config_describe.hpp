@@ -47,6 +47,7 @@ void describe(V& v, MatchingConfig& c) {
   v.field("min_visible_pixels", c.min_visible_pixels);
   v.field("min_containment", c.min_containment);
   v.field("min_containment_share", c.min_containment_share);
+  v.field("min_coverage", c.min_coverage);
 }
 
 template <class V>

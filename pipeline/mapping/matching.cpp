@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <tuple>
 
@@ -26,6 +28,8 @@ Status MatchingConfig::validate() const {
   if (!std::isfinite(min_containment_share) || min_containment_share < 0.0f ||
       min_containment_share > 1.0f)
     return bad("min_containment_share must be in [0, 1]");
+  if (!std::isfinite(min_coverage) || min_coverage < 0.0f || min_coverage > 1.0f)
+    return bad("min_coverage must be in [0, 1]");
   return Status::ok();
 }
 
@@ -107,6 +111,28 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
     });
   }
   const bool have_bg = !background_depth.empty();
+  // Extents by id, for the occlusion test: a pixel behind the measured depth is occluded only
+  // by a surface that is not the object's own. Seen from a new side, an object's known voxels
+  // lie behind its near side, which the depth image holds but the object map does not yet: if
+  // that near side counted as an occluder, the object would vanish from its own detection and
+  // be created a second time.
+  std::vector<std::pair<uint32_t, Eigen::AlignedBox3f>> extents;
+  for (const ObjectMap* obj : objects) {
+    Eigen::AlignedBox3f e = obj->extent();
+    if (!e.isEmpty()) {
+      e.min().array() -= config.occlusion_tolerance;
+      e.max().array() += config.occlusion_tolerance;
+    }
+    extents.emplace_back(obj->id(), e);
+  }
+  std::sort(extents.begin(), extents.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  auto own_surface = [&](uint32_t id, int x, int y, float depth) {
+    auto it = std::lower_bound(extents.begin(), extents.end(), id,
+                               [](const auto& e, uint32_t v) { return e.first < v; });
+    if (it == extents.end() || it->first != id || it->second.isEmpty()) return false;
+    return it->second.contains(T_WC * (depth * cam.ray_C(float(x), float(y))));
+  };
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const size_t k = size_t(y) * size_t(W) + size_t(x);
@@ -114,7 +140,7 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
       if (id == 0) continue;
       const float z = zbuf.data[k];
       const float bg = have_bg ? background_depth.data[k] : 0.0f;
-      if (bg > 0.0f && z > bg + config.occlusion_tolerance) {
+      if (bg > 0.0f && z > bg + config.occlusion_tolerance && !own_surface(id, x, y, bg)) {
         id = 0;
         continue;
       }
@@ -200,8 +226,22 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
         if (in > best_in) best_in = in, best_id = id;
       }
     }
-    if (best_id != 0 && float(contained_in) >= config.min_containment_share * float(count))
+    if (best_id != 0 && float(contained_in) >= config.min_containment_share * float(count)) {
       contained.emplace_back(float(best_in) / float(count), int(i), best_id);
+    } else if (config.min_coverage > 0.0f) {
+      // Coverage, the other direction: the detection lies mostly on one same-class object's
+      // rendered pixels (the object's render is larger: the union of earlier masks, seen from
+      // here). The object covering most of it is the candidate.
+      size_t best_cover = 0;
+      uint32_t cover_id = 0;
+      for (const auto& [id, in] : inter) {
+        auto cls = object_class.find(id);
+        if (cls == object_class.end() || cls->second != det.class_name) continue;
+        if (in > best_cover) best_cover = in, cover_id = id;
+      }
+      if (cover_id != 0 && float(best_cover) >= config.min_coverage * float(count))
+        contained.emplace_back(float(best_cover) / float(count), int(i), cover_id);
+    }
   }
   auto order = [](const auto& a, const auto& b) {
     if (std::get<0>(a) != std::get<0>(b)) return std::get<0>(a) > std::get<0>(b);

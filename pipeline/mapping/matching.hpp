@@ -33,9 +33,10 @@ struct MatchingConfig {
   float iou_threshold = 0.5f;             // associate only at or above this mask IoU
   float min_mask_fraction = 0.01f;        // discard detections smaller than this share of the image
   float min_valid_depth_fraction = 0.5f;  // discard detections with fewer valid depth pixels
-  float occlusion_tolerance = 0.1f;       // m: an object pixel behind the background depth by more
-                                          // than this is occluded (the background map holds the
-                                          // objects too, at its coarser resolution)
+  // m: an object pixel behind the background depth by more than this is occluded, unless the
+  // measured surface in front lies inside the object's extent (grown by this): that is the
+  // object's own near side, seen before the map holds it.
+  float occlusion_tolerance = 0.1f;
   int min_visible_pixels = 20;  // an undetected object is "visible" from this many pixels on
   // Beyond the paper: a detection left without an IoU match still matches a same-class
   // object whose visible pixels lie at least `min_containment` inside it, if such objects
@@ -46,6 +47,11 @@ struct MatchingConfig {
   // 0 disables it (the paper's rule alone).
   float min_containment = 0.8f;
   float min_containment_share = 0.2f;
+  // Beyond the paper, too: failing that, a detection of which at least `min_coverage` lies on
+  // one same-class object's rendered pixels matches that object (an object's render grows as
+  // the union of the masks it was built from, so one new mask can have a low IoU with it while
+  // lying wholly on it). 0 disables it.
+  float min_coverage = 0.5f;
   Status validate() const;
 };
 
