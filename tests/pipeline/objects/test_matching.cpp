@@ -208,6 +208,75 @@ TEST(Matching, PartlyKnownObjectSeenWholeIsMatchedByContainment) {
   }
 }
 
+TEST(Matching, PartOfAKnownObjectIsMatchedByCoverage) {
+  TwoChairs scene;
+  for (const bool coverage : {true, false}) {
+    MatchingConfig mc;
+    if (!coverage) mc.min_coverage = 0.0f;
+    ObjectMaps maps(ObjectMapConfig{}, mc);
+    auto r = render(scene.shapes, scene.pose(0));
+    ASSERT_TRUE(maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth).is_ok());
+    ASSERT_EQ(maps.objects().size(), 1u);
+    // Then only the top third of chair A is detected: it lies on the object's render, whose
+    // IoU with it is about a third and which is not mostly inside it.
+    r = render(scene.shapes, scene.pose(1));
+    Detection part = detection_of(r, 1, "chair");
+    int top = 240, bottom = 0;
+    for (int y = 0; y < 240; ++y)
+      for (int x = 0; x < 320; ++x)
+        if (part.mask.at(x, y)) top = std::min(top, y), bottom = std::max(bottom, y);
+    for (int y = top + (bottom - top) / 3; y < 240; ++y)
+      for (int x = 0; x < 320; ++x) part.mask.at(x, y) = 0;
+    auto up = maps.integrate(r.frame, {part}, r.frame.depth);
+    ASSERT_TRUE(up.is_ok());
+    const MatchDecision& m = up->decisions[0];
+    EXPECT_LT(m.iou, 0.5f);
+    if (coverage) {
+      EXPECT_EQ(m.outcome, MatchOutcome::kMatched);
+      EXPECT_TRUE(m.by_containment);
+      EXPECT_EQ(m.object_id, 1u);
+      EXPECT_EQ(maps.objects().size(), 1u);
+    } else {
+      EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
+      EXPECT_EQ(maps.objects().size(), 2u);
+    }
+  }
+}
+
+TEST(Matching, ObjectSeenFromTheOtherSideIsNotDuplicated) {
+  // One chair (a box) seen from the front and above, then from straight behind: its known
+  // front face now lies 0.4 m behind the back face the camera measures. That back face is
+  // inside the object's extent (the top face seen first spans it), so it does not hide the
+  // object from its own detection.
+  const std::vector<Shape> shapes = {
+      Shape::box({2.0f, -0.2f, 0.0f}, {2.4f, 0.2f, 0.8f}, 1, {200, 30, 30})};
+  const Eigen::Vector3f centre(2.2f, 0.0f, 0.4f);
+  auto view = [&](float degrees) {
+    const float a = degrees * float(M_PI) / 180.0f;
+    const Eigen::Vector3f eye =
+        centre + Eigen::Vector3f(1.6f * std::cos(a), 1.6f * std::sin(a), 0.8f);
+    return render(shapes, look_at(eye, centre));
+  };
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  const auto front = view(180.0f);
+  ASSERT_TRUE(
+      maps.integrate(front.frame, {detection_of(front, 1, "chair")}, front.frame.depth).is_ok());
+  const auto back = view(0.0f);
+  // Rendered from behind, the object shows its front face's pixels too.
+  const ObjectMaskImage masks = maps.render(back.frame.camera, back.frame.T_WC, back.frame.depth);
+  size_t on_chair = 0, chair = 0;
+  for (size_t k = 0; k < masks.id.data.size(); ++k) {
+    chair += back.instance.data[k] == 1;
+    on_chair += back.instance.data[k] == 1 && masks.id.data[k] == 1;
+  }
+  EXPECT_GE(double(on_chair), 0.5 * double(chair));  // the front face, farther: smaller
+  auto up = maps.integrate(back.frame, {detection_of(back, 1, "chair")}, back.frame.depth);
+  ASSERT_TRUE(up.is_ok());
+  EXPECT_EQ(up->decisions[0].outcome, MatchOutcome::kMatched);
+  EXPECT_FALSE(up->decisions[0].by_containment);
+  EXPECT_EQ(maps.objects().size(), 1u);
+}
+
 TEST(Matching, SmallAndDepthlessDetectionsAreDiscarded) {
   TwoChairs scene;
   ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});

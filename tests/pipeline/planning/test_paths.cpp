@@ -195,6 +195,40 @@ TEST(Paths, StartNotFreeGivesNoPaths) {
   EXPECT_TRUE((*paths)[1].found);  // staying put
 }
 
+TEST(Paths, StartTooCloseToAnObstacleIsLeftByAShortMove) {
+  // A room with the pillar, at 4 cm (the analytic map's clearance is conservative by a cell
+  // diagonal, so the margins below are in its terms).
+  auto map = make_room(2.0f, 0.04f);
+  map->set_occupied(box(1.4f, 1.0f, 0.2f, 1.8f, 3.0f, 2.8f), 2.0f);
+  map->finalize();
+  PlannerConfig c;
+  const float R = c.robot_radius;
+  // 16 cm in front of the pillar's face at x = 1.4: the sphere of R is not clear, its core is.
+  const Eigen::Vector3f start(1.24f, 2.0f, 1.2f);
+  ASSERT_FALSE(map->is_sphere_free(start, R));
+  const std::vector<Eigen::Vector3f> goals = {{0.6f, 2.0f, 1.2f}, {4.5f, 1.0f, 1.0f}, start};
+  PathStats st;
+  auto paths = plan_paths(*map, start, goals, c, 1, &st);
+  ASSERT_TRUE(paths.is_ok()) << paths.status().message();
+  EXPECT_FALSE(st.start_free);
+  EXPECT_TRUE(st.start_escaped);
+  for (size_t i = 0; i < 2; ++i) {
+    const CandidatePath& p = (*paths)[i];
+    ASSERT_TRUE(p.found) << i;
+    ASSERT_GE(p.vertices.size(), 3u) << i;
+    EXPECT_EQ(p.vertices.front(), start);
+    // The move out is short and straight, and everything after it keeps R clear.
+    EXPECT_LE((p.vertices[1] - start).norm(), 2.0f * R + 1e-5f);
+    EXPECT_TRUE(map->is_sphere_free(p.vertices[1], R));
+    expect_clear(*map, std::vector<Eigen::Vector3f>(p.vertices.begin() + 1, p.vertices.end()), R);
+    float len = 0.0f;
+    for (size_t k = 1; k < p.vertices.size(); ++k)
+      len += (p.vertices[k] - p.vertices[k - 1]).norm();
+    EXPECT_NEAR(p.length, len, 1e-4f);
+  }
+  EXPECT_TRUE((*paths)[2].found);  // staying put
+}
+
 TEST(Paths, ShiftToFreeAndPathIsFree) {
   auto map = walled_room();
   const float R = 0.125f;

@@ -78,6 +78,27 @@ TEST(Plan, ChoosesTheBestUtilityAndFillsEveryCandidate) {
   EXPECT_GT(best.gain, 0.01f);
 }
 
+TEST(Plan, StayingPutWithTheSameViewIsNotAPlan) {
+  auto map = half_explored();
+  PlannerConfig c;
+  c.num_candidates = 8;
+  // Already looking where the current position's best window is: that view has been seen.
+  PlannerState s = start_state();
+  s.yaw = plan(*map, s, c, 1234)->candidates[0].yaw;
+  auto p = plan(*map, s, c, 1234);
+  ASSERT_TRUE(p.is_ok()) << p.status().message();
+  ASSERT_EQ(p->candidates[0].source, CandidateSource::kCurrent);
+  ASSERT_EQ(p->candidates[0].yaw, s.yaw);
+  ASSERT_NE(p->chosen, 0);
+  // It has the best utility (no travel time), and still is not chosen.
+  EXPECT_GT(p->candidates[0].utility, p->candidates[size_t(p->chosen)].utility);
+  for (size_t i = 1; i < p->candidates.size(); ++i) {
+    if (p->candidates[i].reachable) {
+      EXPECT_LE(p->candidates[i].utility, p->candidates[size_t(p->chosen)].utility);
+    }
+  }
+}
+
 TEST(Plan, SameMapAndSeedSameBytes) {
   auto map = half_explored();
   PlannerConfig c;
