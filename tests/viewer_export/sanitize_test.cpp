@@ -65,7 +65,8 @@ TEST(IsSafeFileName, RejectsTraversal) {
 class OutputPathTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::path(SEMEXP_BINARY_DIR) / "test_tmp" / "sanitize";
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    root_ = fs::path(SEMEXP_BINARY_DIR) / "test_tmp" / "sanitize" / info->name();
     fs::remove_all(root_);
     fs::create_directories(root_);
   }

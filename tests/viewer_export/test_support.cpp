@@ -146,7 +146,11 @@ TriangleMesh load_house() {
 fs::path source_dir() { return fs::path(SEMEXP_SOURCE_DIR); }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(SEMEXP_BINARY_DIR) / "test_tmp" / "viewer_export" / name;
+  // One folder per test: ctest runs each test in its own process, in parallel, and two
+  // processes emptying one folder at once fail each other.
+  fs::path dir = fs::path(SEMEXP_BINARY_DIR) / "test_tmp" / "viewer_export" / name;
+  if (const auto* info = ::testing::UnitTest::GetInstance()->current_test_info())
+    dir /= std::string(info->test_suite_name()) + "." + info->name();
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
