@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/common/shell.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -20,16 +22,8 @@ struct CliRun {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+std::string slurp(const fs::path& path) { return semexp::test::slurp(path.string()); }
+constexpr auto quote = semexp::test::shell_quote;
 
 // A scratch folder per test (ctest runs tests in parallel).
 fs::path scratch() {

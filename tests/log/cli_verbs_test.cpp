@@ -14,6 +14,7 @@
 
 #include "log/log_writer.hpp"
 #include "log/mcap/writer.hpp"
+#include "tests/common/shell.hpp"
 #include "tests/log/fixture_log.hpp"
 #include "tests/log/test_util.hpp"
 
@@ -35,16 +36,8 @@ struct CliRun {
   }
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
+using test::slurp;
+constexpr auto quote = test::shell_quote;
 
 CliRun semexp(const std::vector<std::string>& args) {
   const std::string binary = SEMEXP_BINARY_DIR "/semexp";

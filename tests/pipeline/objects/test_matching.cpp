@@ -174,6 +174,31 @@ TEST(Matching, UndetectedVisibleObjectGetsDepthButNoForeground) {
   EXPECT_TRUE(has_a);
 }
 
+// Clears the mask below the top third of its rows.
+void keep_top_third(Detection& d) {
+  int top = d.mask.height, bottom = 0;
+  for (int y = 0; y < d.mask.height; ++y)
+    for (int x = 0; x < d.mask.width; ++x)
+      if (d.mask.at(x, y)) top = std::min(top, y), bottom = std::max(bottom, y);
+  for (int y = top + (bottom - top) / 3; y < d.mask.height; ++y)
+    for (int x = 0; x < d.mask.width; ++x) d.mask.at(x, y) = 0;
+}
+
+// A detection with a low IoU against object 1: matched to it by the rule beyond IoU when the
+// rule is on, a second object when it is off.
+void expect_fallback_match(const MatchDecision& m, const ObjectMaps& maps, bool rule_on) {
+  EXPECT_LT(m.iou, 0.5f);
+  if (rule_on) {
+    EXPECT_EQ(m.outcome, MatchOutcome::kMatched);
+    EXPECT_TRUE(m.by_containment);
+    EXPECT_EQ(m.object_id, 1u);
+    EXPECT_EQ(maps.objects().size(), 1u);
+  } else {
+    EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
+    EXPECT_EQ(maps.objects().size(), 2u);
+  }
+}
+
 TEST(Matching, PartlyKnownObjectSeenWholeIsMatchedByContainment) {
   TwoChairs scene;
   for (const bool containment : {true, false}) {
@@ -183,28 +208,13 @@ TEST(Matching, PartlyKnownObjectSeenWholeIsMatchedByContainment) {
     auto r = render(scene.shapes, scene.pose(0));
     // First only the top third of chair A is detected (and so mapped).
     Detection part = detection_of(r, 1, "chair");
-    int top = 240, bottom = 0;
-    for (int y = 0; y < 240; ++y)
-      for (int x = 0; x < 320; ++x)
-        if (part.mask.at(x, y)) top = std::min(top, y), bottom = std::max(bottom, y);
-    for (int y = top + (bottom - top) / 3; y < 240; ++y)
-      for (int x = 0; x < 320; ++x) part.mask.at(x, y) = 0;
+    keep_top_third(part);
     ASSERT_TRUE(maps.integrate(r.frame, {part}, r.frame.depth).is_ok());
     ASSERT_EQ(maps.objects().size(), 1u);
     r = render(scene.shapes, scene.pose(1));
     auto up = maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth);
     ASSERT_TRUE(up.is_ok());
-    const MatchDecision& m = up->decisions[0];
-    EXPECT_LT(m.iou, 0.5f);
-    if (containment) {
-      EXPECT_EQ(m.outcome, MatchOutcome::kMatched);
-      EXPECT_TRUE(m.by_containment);
-      EXPECT_EQ(m.object_id, 1u);
-      EXPECT_EQ(maps.objects().size(), 1u);
-    } else {
-      EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
-      EXPECT_EQ(maps.objects().size(), 2u);
-    }
+    expect_fallback_match(up->decisions[0], maps, containment);
   }
 }
 
@@ -221,25 +231,10 @@ TEST(Matching, PartOfAKnownObjectIsMatchedByCoverage) {
     // IoU with it is about a third and which is not mostly inside it.
     r = render(scene.shapes, scene.pose(1));
     Detection part = detection_of(r, 1, "chair");
-    int top = 240, bottom = 0;
-    for (int y = 0; y < 240; ++y)
-      for (int x = 0; x < 320; ++x)
-        if (part.mask.at(x, y)) top = std::min(top, y), bottom = std::max(bottom, y);
-    for (int y = top + (bottom - top) / 3; y < 240; ++y)
-      for (int x = 0; x < 320; ++x) part.mask.at(x, y) = 0;
+    keep_top_third(part);
     auto up = maps.integrate(r.frame, {part}, r.frame.depth);
     ASSERT_TRUE(up.is_ok());
-    const MatchDecision& m = up->decisions[0];
-    EXPECT_LT(m.iou, 0.5f);
-    if (coverage) {
-      EXPECT_EQ(m.outcome, MatchOutcome::kMatched);
-      EXPECT_TRUE(m.by_containment);
-      EXPECT_EQ(m.object_id, 1u);
-      EXPECT_EQ(maps.objects().size(), 1u);
-    } else {
-      EXPECT_EQ(m.outcome, MatchOutcome::kCreated);
-      EXPECT_EQ(maps.objects().size(), 2u);
-    }
+    expect_fallback_match(up->decisions[0], maps, coverage);
   }
 }
 
