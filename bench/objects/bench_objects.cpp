@@ -217,6 +217,8 @@ int main(int argc, char** argv) {
   DepthHistory history(DepthHistoryConfig{});
   std::vector<double> t_obj, t_hist;
   size_t delta_bytes = 0, matched = 0, created = 0;
+  // The digests of all deltas in one: an optimisation must leave it as it is.
+  uint64_t deltas_digest = 0;
   for (const Frame& f : frames) {
     const double t0 = now_ms();
     auto up = maps.integrate(f.frame, f.detections, f.frame.depth);
@@ -239,6 +241,7 @@ int main(int argc, char** argv) {
     }
     t_hist.push_back(t2 - t1);
     delta_bytes += serialize_objects_delta(up->delta).size();
+    deltas_digest = deltas_digest * 1099511628211ull ^ up->delta.digest;
     matched += up->matched;
     created += up->created;
   }
@@ -274,8 +277,9 @@ int main(int argc, char** argv) {
               *std::max_element(t_obj.begin(), t_obj.end()));
   std::printf("  objects %zu (created %zu, matched %zu detections), blocks %zu, voxels %zu\n",
               maps.objects().size(), created, matched, blocks, blocks * 512);
-  std::printf("  mean delta %.1f KiB/frame (uncompressed)\n",
-              double(delta_bytes) / 1024.0 / double(frames.size()));
+  std::printf("  mean delta %.1f KiB/frame (uncompressed), digest of all deltas %016llx\n",
+              double(delta_bytes) / 1024.0 / double(frames.size()),
+              static_cast<unsigned long long>(deltas_digest));
   std::printf("DepthHistory::integrate        median %.3f ms/frame\n", median(t_hist));
   std::printf("baseline dense float TSDF      median %.2f ms/frame (%zu objects, %zu voxels)\n",
               ms_dense, dense.size(), dense_voxels);

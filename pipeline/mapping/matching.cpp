@@ -81,27 +81,28 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
         if (beside(c_C.x(), cam.fx, cam.cx, W) || beside(c_C.y(), cam.fy, cam.cy, H)) return;
       }
       const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
-      for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
-        const ObjectVoxel& v = blk.voxels[size_t(i)];
-        if (!obj->is_surface(v)) continue;
-        const Eigen::Vector3f p =
-            base + float(i & 7) * dx + float((i >> 3) & 7) * dy + float(i >> 6) * dz;
-        if (p.z() < z_near) continue;
-        const float inv_z = 1.0f / p.z();
-        const float u = cam.fx * p.x() * inv_z + cam.cx, w = cam.fy * p.y() * inv_z + cam.cy;
-        const float pu = cam.fx * foot * inv_z, pv = cam.fy * foot * inv_z;
-        const int u0 = std::max(0, int(std::ceil(u - pu - 0.5f)));
-        const int u1 = std::min(W - 1, int(std::floor(u + pu + 0.5f)));
-        const int v0 = std::max(0, int(std::ceil(w - pv - 0.5f)));
-        const int v1 = std::min(H - 1, int(std::floor(w + pv + 0.5f)));
-        for (int y = v0; y <= v1; ++y) {
-          for (int x = u0; x <= u1; ++x) {
-            const size_t k = size_t(y) * size_t(W) + size_t(x);
-            // Nearest wins; equal depth goes to the lower id, so the order of objects and
-            // blocks does not matter.
-            if (p.z() < zbuf.data[k] || (p.z() == zbuf.data[k] && id < out.id.data[k])) {
-              zbuf.data[k] = p.z();
-              out.id.data[k] = id;
+      for (size_t word = 0; word < blk.surface.size(); ++word) {
+        for (uint64_t m = blk.surface[word]; m; m &= m - 1) {
+          const int i = int(word * 64) + __builtin_ctzll(m);
+          const Eigen::Vector3f p =
+              base + float(i & 7) * dx + float((i >> 3) & 7) * dy + float(i >> 6) * dz;
+          if (p.z() < z_near) continue;
+          const float inv_z = 1.0f / p.z();
+          const float u = cam.fx * p.x() * inv_z + cam.cx, w = cam.fy * p.y() * inv_z + cam.cy;
+          const float pu = cam.fx * foot * inv_z, pv = cam.fy * foot * inv_z;
+          const int u0 = std::max(0, int(std::ceil(u - pu - 0.5f)));
+          const int u1 = std::min(W - 1, int(std::floor(u + pu + 0.5f)));
+          const int v0 = std::max(0, int(std::ceil(w - pv - 0.5f)));
+          const int v1 = std::min(H - 1, int(std::floor(w + pv + 0.5f)));
+          for (int y = v0; y <= v1; ++y) {
+            for (int x = u0; x <= u1; ++x) {
+              const size_t k = size_t(y) * size_t(W) + size_t(x);
+              // Nearest wins; equal depth goes to the lower id, so the order of objects and
+              // blocks does not matter.
+              if (p.z() < zbuf.data[k] || (p.z() == zbuf.data[k] && id < out.id.data[k])) {
+                zbuf.data[k] = p.z();
+                out.id.data[k] = id;
+              }
             }
           }
         }

@@ -103,7 +103,7 @@ std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Bl
   for (const ObjectMap::Block* b : blocks)
     for (uint64_t w : b->changed) bits += size_t(__builtin_popcountll(w));
   std::vector<uint8_t> o;
-  o.reserve(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8));
+  o.reserve(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8) + bits * 10);
   put_varint(o, blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
   // Headers (coordinates, masks) and voxel records are written in one pass; voxel records go
@@ -186,7 +186,10 @@ Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
                  where + ": " + std::to_string(payload.size() - r.pos) + " trailing bytes");
   for (const Parsed& p : parsed) {
     ObjectMap::Block& blk = map.allocate(p.coord);
-    for (const auto& [i, v] : p.voxels) blk.voxels[size_t(i)] = v;
+    for (const auto& [i, v] : p.voxels) {
+      blk.voxels[size_t(i)] = v;
+      blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+    }
   }
   return Status::ok();
 }

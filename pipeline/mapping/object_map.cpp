@@ -205,6 +205,15 @@ ObjectMap::Block& ObjectMap::allocate(const Eigen::Vector3i& b) {
   if (inserted) {
     auto blk = std::make_unique<Block>();
     blk->coord = b;
+    for (int n = 0; n < 6; ++n) {
+      Eigen::Vector3i c = b;
+      c[n / 2] += n % 2 ? 1 : -1;
+      auto o = index_.find(object_block_key(c));
+      if (o == index_.end()) continue;
+      Block* other = blocks_[o->second].get();
+      blk->neighbours[size_t(n)] = other;
+      other->neighbours[size_t(n ^ 1)] = blk.get();
+    }
     blocks_.push_back(std::move(blk));
     const float block_m = resolution_ * kBlockSize;
     bounds_.extend(b.cast<float>() * block_m);
@@ -244,7 +253,11 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
       Eigen::Vector3f p;
       if (labels.at(x, y) == uint8_t(PixelLabel::kSkip) || !point(x, y, &p)) continue;
       if (extent_.exteriorDistance(p) > margin) continue;
-      grown.extend(p);
+      // Only the detection's own points grow the extent. Rendered pixels outside the detection
+      // (labelled background) show what lies around the object, the floor and the wall behind
+      // it: growing the extent to them by up to `margin` every frame let one chair's extent
+      // creep over the whole house in a few hundred frames.
+      if (labels.at(x, y) == uint8_t(PixelLabel::kForeground)) grown.extend(p);
       const Eigen::Vector3f dir = (p - o_W).normalized();
       for (float s = -truncation_; s <= truncation_ + 1e-6f; s += step) {
         const Eigen::Vector3f q = p + s * dir;
@@ -420,6 +433,10 @@ void ObjectMap::drop_unobserved_blocks(size_t first_new_block) {
       ++keep;
     } else {
       index_.erase(object_block_key(blocks_[i]->coord));
+      for (int n = 0; n < 6; ++n) {
+        if (Block* other = blocks_[i]->neighbours[size_t(n)])
+          other->neighbours[size_t(n ^ 1)] = nullptr;
+      }
     }
   }
   blocks_.resize(keep);
@@ -441,8 +458,85 @@ std::vector<const ObjectMap::Block*> ObjectMap::changed_blocks() const {
   return out;
 }
 
+bool ObjectMap::is_crossing_surface(const Eigen::Vector3i& v) const {
+  const ObjectVoxel* x = voxel(v);
+  if (!x || !x->observed() || !is_foreground(*x)) return false;
+  if (is_surface(*x)) return true;
+  for (int n = 0; n < 6; ++n) {
+    Eigen::Vector3i u = v;
+    u[n / 2] += n % 2 ? 1 : -1;
+    const ObjectVoxel* y = voxel(u);
+    if (y && y->observed() && (y->tsdf > 0) != (x->tsdf > 0)) return true;
+  }
+  return false;
+}
+
+void ObjectMap::refresh_surface(Block& b) {
+  // Bit x + 8 y of word z is voxel (x, y, z): the neighbour at x - 1 of every voxel is the word
+  // shifted left by one (column x = 0 from the -x block's column x = 7), y - 1 by eight, z - 1
+  // the previous word.
+  constexpr uint64_t kX0 = 0x0101010101010101ull, kX7 = 0x8080808080808080ull;
+  using Bits = std::array<uint64_t, kBlockVoxels / 64>;
+  const auto& nb = b.neighbours;
+  auto any_neighbour = [&](Bits Block::*field, int w) {
+    const Bits& m = b.*field;
+    uint64_t r = ((m[size_t(w)] << 1) & ~kX0) | ((m[size_t(w)] >> 1) & ~kX7) | (m[size_t(w)] << 8) |
+                 (m[size_t(w)] >> 8);
+    if (nb[0]) r |= ((nb[0]->*field)[size_t(w)] >> 7) & kX0;
+    if (nb[1]) r |= ((nb[1]->*field)[size_t(w)] << 7) & kX7;
+    if (nb[2]) r |= (nb[2]->*field)[size_t(w)] >> 56;
+    if (nb[3]) r |= (nb[3]->*field)[size_t(w)] << 56;
+    if (w > 0) {
+      r |= m[size_t(w - 1)];
+    } else if (nb[4]) {
+      r |= (nb[4]->*field)[7];
+    }
+    if (w < 7) {
+      r |= m[size_t(w + 1)];
+    } else if (nb[5]) {
+      r |= (nb[5]->*field)[0];
+    }
+    return r;
+  };
+  for (int w = 0; w < 8; ++w) {
+    const size_t k = size_t(w);
+    const uint64_t crossing = (b.positive[k] & any_neighbour(&Block::negative, w)) |
+                              (b.negative[k] & any_neighbour(&Block::positive, w));
+    b.surface[k] = b.foreground[k] & (b.band[k] | crossing);
+  }
+}
+
 void ObjectMap::clear_changes() {
-  for (auto& b : blocks_) b->changed.fill(0);
+  // The state bits of the changed voxels, then the crossing surface of every changed block and
+  // of its neighbours (a voxel's depends on its face neighbours).
+  std::vector<Block*> refresh;
+  for (auto& bp : blocks_) {
+    Block& b = *bp;
+    if (!b.any_changed()) continue;
+    for (size_t w = 0; w < b.changed.size(); ++w) {
+      for (uint64_t m = b.changed[w]; m; m &= m - 1) {
+        const int bit = __builtin_ctzll(m);
+        const uint64_t one = uint64_t(1) << bit;
+        const ObjectVoxel& v = b.voxels[w * 64 + size_t(bit)];
+        auto set = [&](std::array<uint64_t, kBlockVoxels / 64>& f, bool on) {
+          f[w] = on ? f[w] | one : f[w] & ~one;
+        };
+        set(b.positive, v.observed() && v.tsdf > 0);
+        set(b.negative, v.observed() && v.tsdf <= 0);
+        set(b.foreground, v.observed() && is_foreground(v));
+        set(b.band, is_surface(v));
+      }
+      b.changed[w] = 0;
+    }
+    if (!b.refresh) refresh.push_back(&b), b.refresh = true;
+    for (Block* o : b.neighbours) {
+      if (o && !o->refresh) refresh.push_back(o), o->refresh = true;
+    }
+  }
+  for (Block* b : refresh) {
+    refresh_surface(*b);
+    b->refresh = false;
+  }
 }
 
 void ObjectMap::recompute_bounds() {

@@ -78,6 +78,17 @@ class ObjectMap {
     std::array<ObjectVoxel, kBlockVoxels> voxels{};
     // Voxels changed since the last clear_changes(): bit i % 64 of word i / 64 = voxel i.
     std::array<uint64_t, kBlockVoxels / 64> changed{};
+    // Per-voxel state in the same bit layout (word z, bit x + 8 y), as of the last
+    // clear_changes(): observed with TSDF > 0, observed with TSDF <= 0, observed foreground,
+    // in the one-voxel band (is_surface()), and the crossing surface (is_crossing_surface())
+    // computed from these and the neighbours' by word operations. The mask render visits only
+    // the crossing surface.
+    std::array<uint64_t, kBlockVoxels / 64> positive{}, negative{}, foreground{}, band{};
+    std::array<uint64_t, kBlockVoxels / 64> surface{};
+    // The face-neighbour blocks -x, +x, -y, +y, -z, +z (nullptr: none), kept by allocate()
+    // and drop_unobserved_blocks().
+    std::array<Block*, 6> neighbours{};
+    bool refresh = false;  // scratch of clear_changes()
     bool any_changed() const {
       for (uint64_t w : changed) {
         if (w) return true;
@@ -97,8 +108,8 @@ class ObjectMap {
 
   // Union of the allocated blocks (empty box if none).
   Eigen::AlignedBox3f bounds() const { return bounds_; }
-  // The volume accepted as this object so far (measured points, grown by at most `margin` per
-  // frame); new measurements farther than `margin` from it are ignored.
+  // The volume accepted as this object so far (its detections' measured points, grown by at
+  // most `margin` per frame); new measurements farther than `margin` from it are ignored.
   const Eigen::AlignedBox3f& extent() const { return extent_; }
   void set_extent(const Eigen::AlignedBox3f& e) { extent_ = e; }
 
@@ -112,6 +123,13 @@ class ObjectMap {
     return v.observed() && v.foreground >= foreground_min_ &&
            std::abs(int(v.tsdf)) < surface_tsdf_max_;
   }
+
+  // Observed foreground voxels at the zero crossing: in the one-voxel band of is_surface(), or
+  // next to an observed face neighbour on the other side of zero. Seen at a grazing angle, the
+  // projective distances around a face grow beyond the band while the crossing stays where it
+  // is: by the band alone such a face vanished from the render after a few frames (and its
+  // detection, no longer matching, made a second object). Block::surface holds it per voxel.
+  bool is_crossing_surface(const Eigen::Vector3i& v) const;
 
   // First zero crossing (outside to inside) along origin_W + t dir_W, t in [0, t_max];
   // dir_W need not be normalised (t is then in its units). Trilinear TSDF, only where all 8
@@ -142,7 +160,7 @@ class ObjectMap {
   // Allocates the blocks covering the TSDF band around the measured points of the labelled
   // pixels inside [x0, x1) x [y0, y1). A new object first takes the bounding box of its
   // points as extent; then only points within `margin` of the extent are used, and the extent
-  // grows to include them.
+  // grows to include those in the detection (labelled foreground).
   void allocate_from_frame(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
                            int x1, int y1, bool new_object);
   // Projective TSDF update (weighted averages) of every allocated voxel whose pixel is
@@ -158,6 +176,9 @@ class ObjectMap {
   void recompute_bounds();
 
  private:
+  // Recomputes Block::surface of `b` from the state bits of it and its neighbours.
+  static void refresh_surface(Block& b);
+
   uint32_t id_;
   std::string class_name_;
   float resolution_;

@@ -272,6 +272,61 @@ TEST(Matching, ObjectSeenFromTheOtherSideIsNotDuplicated) {
   EXPECT_EQ(maps.objects().size(), 1u);
 }
 
+TEST(Matching, TheExtentStaysOnTheDetectionsOverAFlight) {
+  // A chair on a floor before a wall, seen over 60 frames from a camera circling it. The
+  // object's rendered pixels outside each detection show the floor and the wall next to it;
+  // they are integrated (free space, foreground 0) but must not grow the extent, or it would
+  // creep over the floor by up to `margin` a frame. And the faces seen ever more obliquely
+  // must stay in the render (their zero crossing, not only the one-voxel band): without that
+  // the render shrank to a quarter of the detection by frame 7 and a second object was made.
+  const std::vector<Shape> shapes = {
+      Shape::box({-6.0f, -6.0f, -0.2f}, {6.0f, 6.0f, 0.0f}, 0, {90, 90, 90}),
+      Shape::box({2.6f, -6.0f, 0.0f}, {2.8f, 6.0f, 3.0f}, 0, {120, 120, 120}),
+      Shape::box({2.0f, -0.2f, 0.0f}, {2.4f, 0.2f, 0.8f}, 1, {200, 30, 30})};
+  const Eigen::Vector3f centre(2.2f, 0.0f, 0.4f);
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  ObjectMaps replayed(ObjectMapConfig{}, MatchingConfig{});
+  for (int i = 0; i < 60; ++i) {
+    const float a = float(M_PI) * (0.6f + 0.8f * float(i % 20) / 20.0f);
+    const float dist = 1.2f + 0.3f * float(i / 20);
+    const Eigen::Vector3f eye =
+        centre + Eigen::Vector3f(dist * std::cos(a), dist * std::sin(a), 0.7f);
+    const auto r = render(shapes, look_at(eye, centre));
+    auto up = maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth);
+    ASSERT_TRUE(up.is_ok()) << up.status().message();
+    ASSERT_TRUE(replayed.apply_delta(up->delta).is_ok());
+    ASSERT_EQ(maps.objects().size(), 1u)
+        << "frame " << i << " iou " << up->decisions[0].iou << " px " << up->decisions[0].pixels
+        << " extent " << maps.objects()[0]->extent().min().transpose() << " / "
+        << maps.objects()[0]->extent().max().transpose();
+  }
+  const Eigen::AlignedBox3f e = maps.objects()[0]->extent();
+  const Eigen::AlignedBox3f chair(Eigen::Vector3f(2.0f, -0.2f, 0.0f),
+                                  Eigen::Vector3f(2.4f, 0.2f, 0.8f));
+  EXPECT_LE((chair.min() - e.min()).maxCoeff(), 0.05f) << e.min().transpose();
+  EXPECT_LE((e.max() - chair.max()).maxCoeff(), 0.05f) << e.max().transpose();
+
+  // The crossing surface the render uses (word operations on per-block state bits, kept across
+  // blocks) is, voxel for voxel, the one of the definition; and replaying the deltas into a
+  // fresh map rebuilds the same.
+  auto check = [](const ObjectMap& obj, const char* what) {
+    size_t surface = 0, band = 0;
+    obj.for_each_block([&](const ObjectMap::Block& b) {
+      for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
+        const Eigen::Vector3i v = b.coord * 8 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+        const bool bit = (b.surface[size_t(i) >> 6] >> (i & 63)) & 1;
+        ASSERT_EQ(bit, obj.is_crossing_surface(v)) << what << " voxel " << v.transpose();
+        surface += bit;
+        band += obj.is_surface(b.voxels[size_t(i)]);
+      }
+    });
+    EXPECT_GT(surface, band) << what;
+  };
+  check(*maps.objects()[0], "integrated");
+  ASSERT_EQ(replayed.objects().size(), 1u);
+  check(*replayed.objects()[0], "replayed");
+}
+
 TEST(Matching, SmallAndDepthlessDetectionsAreDiscarded) {
   TwoChairs scene;
   ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});

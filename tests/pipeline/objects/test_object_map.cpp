@@ -80,7 +80,8 @@ TEST(ObjectMap, TsdfZeroCrossingWithinOneVoxelOfTheSurface) {
         EXPECT_NEAR((hit->p_W - scene.centre).norm(), scene.radius, voxel);
         EXPECT_NEAR(hit->min_distance, t_true, 0.25f);
         EXPECT_EQ(hit->object_id, 1u);
-      } else if (hit) {
+      } else if (hit && std::abs((hit->p_W - scene.centre).norm() - scene.radius) > voxel) {
+        // A ray passing the ball within a voxel may graze the reconstructed surface.
         ADD_FAILURE() << "hit off the ball at pixel " << x << "," << y << " t=" << hit->t;
       }
     }
