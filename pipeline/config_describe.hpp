@@ -102,6 +102,9 @@ void describe(V& v, PlannerConfig& c) {
   v.field("max_run_time", c.max_run_time);
   v.field("min_gain", c.min_gain);
   v.field("stall_iterations", c.stall_iterations);
+  v.field("progress_iterations", c.progress_iterations);
+  v.field("min_progress_volume", c.min_progress_volume);
+  v.field("min_progress_surface", c.min_progress_surface);
 }
 
 // The camera is described by the sensor's section (sim camera, dataset import); the pipeline

@@ -11,12 +11,34 @@ namespace semexp::pipeline {
 
 namespace {
 
-// Shannon entropy (bits) of a voxel with the given log-odds: 1 for unknown (log-odds 0).
+// Shannon entropy (bits) of a voxel with the given log-odds.
 float entropy_bits(float log_odds) {
   const float p = 1.0f / (1.0f + std::exp(-log_odds));
   if (p <= 0.0f || p >= 1.0f) return 0.0f;
   return -(p * std::log2(p) + (1.0f - p) * std::log2(1.0f - p));
 }
+
+// The entropy observations can still remove from a voxel (the entropy gain's term): its
+// Shannon entropy above that of the clamping bound on its side, scaled to 1 for unknown. The
+// map leaves a voxel clamped free unchanged when it is seen free again, so no view removes
+// anything from it; counted with its full entropy (0.53 bits at OctoMap's p = 0.12) every
+// explored metre of every ray kept the entropy gain near 0.5, and the run never saw it fall.
+class RemovableEntropy {
+ public:
+  RemovableEntropy(float log_odds_min, float log_odds_max)
+      : l_min_(log_odds_min),
+        l_max_(log_odds_max),
+        h_min_(entropy_bits(log_odds_min)),
+        h_max_(entropy_bits(log_odds_max)) {}
+  float operator()(float log_odds) const {
+    if (log_odds <= l_min_ || log_odds >= l_max_) return 0.0f;
+    const float floor = log_odds < 0.0f ? h_min_ : h_max_;
+    return std::clamp((entropy_bits(log_odds) - floor) / (1.0f - floor), 0.0f, 1.0f);
+  }
+
+ private:
+  float l_min_, l_max_, h_min_, h_max_;
+};
 
 class PipelinePlanningMap final : public PlanningMap {
  public:
@@ -47,6 +69,23 @@ class PipelinePlanningMap final : public PlanningMap {
                                 float d_min, float d_max) const override {
     BackgroundRay ray;
     const float inv_r = 1.0f / bg_.config().resolution;
+    const RemovableEntropy entropy(bg_.config().log_odds_min, bg_.config().log_odds_max);
+    // Entropy counts only inside the map's bounds: the map never updates a voxel outside them,
+    // so no view can gain anything there (the sky above a house without a ceiling).
+    float t_lo = d_min, t_hi = d_max;
+    if (const Eigen::AlignedBox3f& box = bg_.config().bounds; !box.isEmpty()) {
+      const Eigen::Vector3f d = dir_W.normalized();
+      for (int a = 0; a < 3; ++a) {
+        if (std::abs(d[a]) < 1e-12f) {
+          if (origin_W[a] < box.min()[a] || origin_W[a] > box.max()[a]) t_hi = -1.0f;
+          continue;
+        }
+        float ta = (box.min()[a] - origin_W[a]) / d[a], tb = (box.max()[a] - origin_W[a]) / d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t_lo = std::max(t_lo, ta);
+        t_hi = std::min(t_hi, tb);
+      }
+    }
     bg_.march(origin_W, dir_W, d_max, [&](const OccupancyMap::RaySegment& s) {
       if (s.state == Occupancy::kOccupied) {
         ray.hit = true;
@@ -54,8 +93,8 @@ class PipelinePlanningMap final : public PlanningMap {
         ray.hit_min_observed_distance = s.min_distance;
         return false;
       }
-      const float a = std::max(s.t_enter, d_min), b = std::min(s.t_exit, d_max);
-      if (b > a) ray.entropy_sum += entropy_bits(s.log_odds) * (b - a) * inv_r;
+      const float a = std::max(s.t_enter, t_lo), b = std::min(s.t_exit, t_hi);
+      if (b > a) ray.entropy_sum += entropy(s.log_odds) * (b - a) * inv_r;
       return true;
     });
     return ray;
@@ -113,6 +152,10 @@ class PipelinePlanningMap final : public PlanningMap {
   }
 
   uint64_t background_pending_count(float d_bg) const override { return bg_.occupied_beyond(d_bg); }
+  uint64_t background_close_count(float d_bg) const override {
+    return bg_.occupied_beyond(-1.0f) - bg_.occupied_beyond(d_bg);
+  }
+  double explored_volume() const override { return bg_.explored_volume(bounds_); }
 
  private:
   const Pipeline& p_;

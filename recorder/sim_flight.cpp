@@ -87,10 +87,17 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
             " m from the scene, the MAV radius is " + std::to_string(rc.mav.radius) + " m");
   }
   pipeline::PipelineConfig pc = rc.resolved_pipeline();
+  // A simulated run explores the scene's volume (the house has no ceiling: its top is the
+  // walls' top).
+  const Eigen::AlignedBox3f region = rc.bounds.isEmpty() ? scene->bounds() : rc.bounds;
   if (pc.background.bounds.isEmpty()) {
-    // A simulated run explores the scene's volume (the house has no ceiling: its top is the
-    // walls' top).
-    pc.background.bounds = rc.bounds.isEmpty() ? scene->bounds() : rc.bounds;
+    // Grown by two voxels: the map updates only voxels whose centre lies inside its bounds, and
+    // the voxels holding the surfaces on the region's faces (the floor at its bottom, the outer
+    // walls) have their centres just outside it. Without the margin the floor was never mapped:
+    // every downward gain ray went on into unknown space below it.
+    const float margin = 2.0f * pc.background.resolution;
+    pc.background.bounds = Eigen::AlignedBox3f(region.min() - Eigen::Vector3f::Constant(margin),
+                                               region.max() + Eigen::Vector3f::Constant(margin));
   }
   // The initial free sphere must not reach into the scene: it is free space by assumption.
   const float free_radius =
@@ -104,7 +111,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   pc.planner.max_run_time = float(rc.max_time);
   pc.planner.robot_radius = rc.mav.radius + rc.planning_margin;
   if (pc.planner.sampling_bounds.isEmpty()) {
-    Eigen::AlignedBox3f b = pc.background.bounds;
+    Eigen::AlignedBox3f b = region.intersection(pc.background.bounds);
     b.min().z() = std::max(b.min().z(), rc.flight_z_min);
     b.max().z() = std::min(b.max().z(), rc.flight_z_max);
     pc.planner.sampling_bounds = b;
@@ -190,7 +197,10 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
         if (plan->termination.terminate) {
           const bool timed_out = plan->termination.reason == pipeline::TerminationReason::kMaxTime;
           return finish(timed_out ? FlightEnd::kMaxTime : FlightEnd::kComplete,
-                        timed_out ? "maximum time" : "exploration complete", t_ns, s.position);
+                        timed_out ? "maximum time"
+                                  : std::string("exploration complete (") +
+                                        pipeline::to_string(plan->termination.reason) + ")",
+                        t_ns, s.position);
         }
         mav.set_path(waypoints(*plan));
       }

@@ -48,20 +48,6 @@ semexp::Candidate::Source source(pipeline::CandidateSource s) {
   return semexp::Candidate::SOURCE_UNSPECIFIED;
 }
 
-const char* termination_name(pipeline::TerminationReason r) {
-  switch (r) {
-    case pipeline::TerminationReason::kContinue:
-      return "continue";
-    case pipeline::TerminationReason::kComplete:
-      return "complete";
-    case pipeline::TerminationReason::kNoGain:
-      return "no_gain";
-    case pipeline::TerminationReason::kMaxTime:
-      return "max_time";
-  }
-  return "unknown";
-}
-
 semexp::Candidate candidate_message(const pipeline::Candidate& c) {
   semexp::Candidate m;
   *m.mutable_position() = vec3(c.position_W);
@@ -307,7 +293,14 @@ semexp::Plan plan_message(const pipeline::Plan& plan, uint64_t map_version) {
   m.set_status("ok");
   m.set_terminate(plan.termination.terminate);
   m.set_digest(pipeline::digest(plan));
-  m.set_termination_reason(termination_name(plan.termination.reason));
+  m.set_termination_reason(pipeline::to_string(plan.termination.reason));
+  const pipeline::Termination& t = plan.termination;
+  m.set_frontiers(t.frontiers);
+  m.set_unfinished_objects(t.unfinished_objects);
+  m.set_background_pending(t.background_pending);
+  m.set_explored_volume_m3(t.explored_volume);
+  m.set_best_gain(t.best_gain);
+  m.set_no_progress_iterations(uint32_t(t.progress.streak));
   return m;
 }
 

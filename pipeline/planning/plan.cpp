@@ -34,14 +34,31 @@ Result<Evaluated> evaluate(const PlanningMap& map, const Eigen::Vector3f& p,
 
 }  // namespace
 
+const char* to_string(TerminationReason reason) {
+  switch (reason) {
+    case TerminationReason::kContinue:
+      return "continue";
+    case TerminationReason::kComplete:
+      return "complete";
+    case TerminationReason::kNoGain:
+      return "no_gain";
+    case TerminationReason::kMaxTime:
+      return "max_time";
+    case TerminationReason::kNoProgress:
+      return "no_progress";
+  }
+  return "unknown";
+}
+
 Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const PlannerConfig& config,
                   uint64_t seed, StageClock clock) {
   if (Status s = config.validate(); !s) return s;
   if (!state.position_W.allFinite() || !std::isfinite(state.yaw) ||
-      !std::isfinite(state.elapsed_time) || state.elapsed_time < 0 || state.low_gain_streak < 0)
+      !std::isfinite(state.elapsed_time) || state.elapsed_time < 0 || state.low_gain_streak < 0 ||
+      state.progress.streak < 0 || !std::isfinite(state.progress.explored_volume))
     return error(ErrorCode::kInvalidArgument,
-                 "PlannerState: position, yaw and elapsed_time must be finite, elapsed_time and "
-                 "low_gain_streak >= 0");
+                 "PlannerState: position, yaw, elapsed_time and progress must be finite, "
+                 "elapsed_time and the streaks >= 0");
   if (!(map.resolution() > 0) || !std::isfinite(map.resolution()))
     return error(ErrorCode::kBadInput, "PlanningMap::resolution: must be finite and > 0");
 
@@ -58,6 +75,27 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     if (!(o.max_min_observed_distance <= config.d_obj)) ++term.unfinished_objects;
   term.background_pending = map.background_pending_count(config.d_bg);
   term.low_gain_streak = state.low_gain_streak;
+  term.explored_volume = map.explored_volume();
+  if (!std::isfinite(term.explored_volume) || term.explored_volume < 0)
+    return error(ErrorCode::kBadInput, "PlanningMap::explored_volume: must be finite and >= 0");
+  // Progress since the last iteration that made some (see PlannerConfig).
+  {
+    const uint32_t objects = uint32_t(map.objects().size());
+    const uint32_t finished = objects - term.unfinished_objects;
+    const uint64_t close = map.background_close_count(config.d_bg);
+    const Progress& ref = state.progress;
+    const bool progressed =
+        !ref.valid || term.explored_volume - ref.explored_volume >= config.min_progress_volume ||
+        (close > ref.background_close &&
+         close - ref.background_close >= config.min_progress_surface) ||
+        objects > ref.objects || finished > ref.finished_objects;
+    if (progressed) {
+      term.progress = Progress{true, term.explored_volume, close, objects, finished, 0};
+    } else {
+      term.progress = ref;
+      term.progress.streak = ref.streak + 1;
+    }
+  }
   if (state.elapsed_time >= config.max_run_time) {
     term.terminate = true;
     term.reason = TerminationReason::kMaxTime;
@@ -66,6 +104,11 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
   if (term.frontiers == 0 && term.unfinished_objects == 0 && term.background_pending == 0) {
     term.terminate = true;
     term.reason = TerminationReason::kComplete;
+    return out;
+  }
+  if (term.progress.streak >= config.progress_iterations) {
+    term.terminate = true;
+    term.reason = TerminationReason::kNoProgress;
     return out;
   }
 
@@ -236,6 +279,13 @@ std::vector<uint8_t> serialize(const Plan& p) {
   w.u64(t.background_pending);
   w.f32(t.best_gain);
   w.i32(t.low_gain_streak);
+  w.u64(std::bit_cast<uint64_t>(t.explored_volume));
+  w.u8(t.progress.valid);
+  w.u64(std::bit_cast<uint64_t>(t.progress.explored_volume));
+  w.u64(t.progress.background_close);
+  w.u32(t.progress.objects);
+  w.u32(t.progress.finished_objects);
+  w.i32(t.progress.streak);
   const SamplingStats& s = p.stats.sampling;
   for (uint32_t v : {s.frontiers, s.unfinished_objects, s.sampled_frontier, s.sampled_object,
                      s.rejected_history})
@@ -263,10 +313,12 @@ Result<Plan> Planner::next(const PlanningMap& map, const Eigen::Vector3f& positi
   state.iteration = iteration_;
   state.elapsed_time = elapsed_time;
   state.low_gain_streak = low_gain_streak_;
+  state.progress = progress_;
   auto result = plan(map, state, config_, seed_, clock);
   if (!result) return result;
   ++iteration_;
   low_gain_streak_ = result->termination.low_gain_streak;
+  progress_ = result->termination.progress;
   return result;
 }
 

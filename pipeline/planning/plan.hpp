@@ -18,6 +18,17 @@
 
 namespace semexp::pipeline {
 
+// The exploration's progress at the last planning iteration that made some (see
+// PlannerConfig::progress_iterations), and the iterations since without any.
+struct Progress {
+  bool valid = false;             // false before the first iteration
+  double explored_volume = 0.0;   // m^3, PlanningMap::explored_volume()
+  uint64_t background_close = 0;  // PlanningMap::background_close_count(d_bg)
+  uint32_t objects = 0;
+  uint32_t finished_objects = 0;
+  int streak = 0;  // consecutive iterations since, without progress
+};
+
 // What the planner needs to know about the MAV and the run.
 struct PlannerState {
   Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
@@ -27,6 +38,8 @@ struct PlannerState {
   // Consecutive previous iterations whose best gain was below min_gain (the value the
   // previous Plan returned in termination.low_gain_streak; 0 at the start).
   int low_gain_streak = 0;
+  // The value the previous Plan returned in termination.progress (invalid at the start).
+  Progress progress;
 };
 
 struct Candidate {
@@ -50,10 +63,14 @@ struct Candidate {
 
 enum class TerminationReason : uint8_t {
   kContinue = 0,
-  kComplete = 1,  // no frontier, every object and the background observed from close enough
-  kNoGain = 2,    // best gain below min_gain for stall_iterations iterations (see PlannerConfig)
-  kMaxTime = 3,   // elapsed_time >= max_run_time
+  kComplete = 1,    // no frontier, every object and the background observed from close enough
+  kNoGain = 2,      // best gain below min_gain for stall_iterations iterations (see PlannerConfig)
+  kMaxTime = 3,     // elapsed_time >= max_run_time
+  kNoProgress = 4,  // no progress for progress_iterations iterations (see PlannerConfig)
 };
+
+// "continue", "complete", "no_gain", "max_time", "no_progress".
+const char* to_string(TerminationReason reason);
 
 struct Termination {
   bool terminate = false;
@@ -62,7 +79,9 @@ struct Termination {
   uint32_t unfinished_objects = 0;
   uint64_t background_pending = 0;  // PlanningMap::background_pending_count(d_bg)
   float best_gain = 0.0f;
-  int low_gain_streak = 0;  // pass back as PlannerState::low_gain_streak
+  int low_gain_streak = 0;       // pass back as PlannerState::low_gain_streak
+  double explored_volume = 0.0;  // m^3, PlanningMap::explored_volume() now
+  Progress progress;             // pass back as PlannerState::progress
 };
 
 struct PlanStats {
@@ -121,6 +140,7 @@ class Planner {
   uint64_t seed_;
   uint64_t iteration_ = 0;
   int low_gain_streak_ = 0;
+  Progress progress_;
 };
 
 }  // namespace semexp::pipeline

@@ -85,6 +85,10 @@ Status PlannerConfig::validate() const {
   if (!finite(min_gain) || min_gain < 0)
     return bad("min_gain", "must be finite and >= 0", min_gain);
   if (stall_iterations < 1) return bad("stall_iterations", "must be >= 1", stall_iterations);
+  if (progress_iterations < 1)
+    return bad("progress_iterations", "must be >= 1", progress_iterations);
+  if (!finite(min_progress_volume) || min_progress_volume < 0)
+    return bad("min_progress_volume", "must be finite and >= 0", min_progress_volume);
   return Status::ok();
 }
 

@@ -81,6 +81,16 @@ struct PlannerConfig {
   // cannot be observed better from any reachable candidate.
   float min_gain = 1e-3f;
   int stall_iterations = 5;
+  // And when progress_iterations consecutive planning iterations made no progress: since the
+  // last iteration that did, the explored volume grew by less than min_progress_volume, fewer
+  // than min_progress_surface background surface voxels came within d_bg, and no object was
+  // found or finished. Each of those iterations flew the best reachable view the planner
+  // found, so what is left (unknown space behind walls or out of the sensor's range, surfaces
+  // no free pose sees from closer) is recognised as unobservable from reachable poses, however
+  // much gain it still promises.
+  int progress_iterations = 10;
+  float min_progress_volume = 0.5f;     // m^3
+  uint32_t min_progress_surface = 100;  // background surface voxels
 
   Status validate() const;
 };

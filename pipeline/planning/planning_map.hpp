@@ -28,8 +28,10 @@ namespace semexp::pipeline {
 
 // One ray through the background occupancy map.
 struct BackgroundRay {
-  // Shannon entropy (bits, so in [0, 1] per voxel) summed over the voxels crossed between d_min
-  // and the first occupied voxel or d_max, in voxel units: a coarse node crossed over a length
+  // Entropy (in [0, 1] per voxel) summed over the voxels crossed between d_min and the first
+  // occupied voxel or d_max, in voxel units. Per voxel, the Shannon entropy (bits) that
+  // observations can still remove: 1 for unknown, 0 for a voxel clamped free or occupied (the
+  // map no longer changes it), scaled between. A coarse node crossed over a length
   // L contributes its entropy * L / r, so that a fully unknown ray of length d_max - d_min sums
   // to (d_max - d_min) / r.
   float entropy_sum = 0.0f;
@@ -158,6 +160,14 @@ class PlanningMap {
   // The number of occupied background leaves whose minimum observed distance is larger than
   // d_bg (m): surfaces not yet seen from close enough (termination, paper IV-D5).
   virtual uint64_t background_pending_count(float d_bg) const = 0;
+  // The number of occupied background leaves observed from within d_bg (m): the surface seen
+  // close enough (progress, see PlannerConfig::min_progress_surface). Unlike the pending
+  // count, newly found far surfaces do not offset it.
+  virtual uint64_t background_close_count(float d_bg) const = 0;
+
+  // The observed (free or occupied) volume inside sampling_bounds(), m^3: the exploration's
+  // progress (termination, see PlannerConfig::min_progress_volume).
+  virtual double explored_volume() const = 0;
 };
 
 }  // namespace semexp::pipeline

@@ -212,6 +212,86 @@ TEST(Plan, SurfacesNoPoseCanImproveEndTheRunAfterTheStall) {
   EXPECT_EQ(planner.iteration(), uint64_t(c.stall_iterations));
 }
 
+TEST(Plan, GainThatFlyingDoesNotRemoveEndsTheRunAfterProgressIterations) {
+  // Unknown space the planner keeps promising gain for, but the map never changes (what the
+  // flights show cannot be integrated): the run ends for lack of progress, not of gain.
+  auto map = half_explored();
+  PlannerConfig c;
+  c.progress_iterations = 3;
+  Planner planner(c, 5);
+  for (int i = 0; i <= c.progress_iterations; ++i) {
+    auto p = planner.next(*map, start_state().position_W, 0.0f, float(i));
+    ASSERT_TRUE(p.is_ok());
+    const Termination& t = p->termination;
+    EXPECT_TRUE(t.progress.valid);
+    EXPECT_EQ(t.progress.streak, i) << i;
+    EXPECT_NEAR(t.explored_volume, map->explored_volume(), 1e-9);
+    EXPECT_EQ(t.terminate, i == c.progress_iterations) << i;
+    if (i < c.progress_iterations) {
+      EXPECT_GT(t.best_gain, c.min_gain) << i;
+      EXPECT_FALSE(p->candidates.empty());
+    } else {
+      EXPECT_EQ(t.reason, TerminationReason::kNoProgress);
+      EXPECT_STREQ(to_string(t.reason), "no_progress");
+      EXPECT_TRUE(p->candidates.empty());
+    }
+  }
+}
+
+TEST(Plan, ProgressIsExploredVolumeSurfacesSeenCloserOrObjects) {
+  PlannerConfig c;
+  c.min_progress_volume = 0.5f;
+  c.min_progress_surface = 10;
+  const PlannerState s0 = start_state();
+  auto next_streak = [&](const AnalyticMap& m, const Progress& ref) {
+    PlannerState s = s0;
+    s.progress = ref;
+    auto p = plan(m, s, c, 1);
+    EXPECT_TRUE(p.is_ok());
+    return p.is_ok() ? p->termination.progress : Progress{};
+  };
+  auto map = half_explored();
+  const Progress first = next_streak(*map, Progress{});
+  ASSERT_TRUE(first.valid);
+  EXPECT_EQ(first.streak, 0);
+  EXPECT_EQ(first.objects, 2u);
+  EXPECT_EQ(first.finished_objects, 1u);
+  EXPECT_EQ(next_streak(*map, first).streak, 1);
+
+  // 0.4 m^3 more observed: too little; 0.6 m^3: progress.
+  auto little = half_explored();
+  little->set_free(box(3.4f, 0.2f, 0.2f, 3.8f, 1.2f, 1.2f));
+  little->finalize();
+  EXPECT_NEAR(little->explored_volume() - map->explored_volume(), 0.4, 1e-3);
+  EXPECT_EQ(next_streak(*little, first).streak, 1);
+  auto more = half_explored();
+  more->set_free(box(3.4f, 0.2f, 0.2f, 4.0f, 1.2f, 1.2f));
+  more->finalize();
+  const Progress moved = next_streak(*more, first);
+  EXPECT_EQ(moved.streak, 0);
+  EXPECT_NEAR(moved.explored_volume, more->explored_volume(), 1e-9);
+
+  // Wall voxels now seen from within d_bg.
+  auto closer = half_explored();
+  closer->set_min_observed(box(0, 0, 0, 0.2f, 4, 3), 1.0f);
+  closer->finalize();
+  ASSERT_GT(closer->background_close_count(c.d_bg),
+            map->background_close_count(c.d_bg) + c.min_progress_surface);
+  EXPECT_EQ(next_streak(*closer, first).streak, 0);
+
+  // A new object, or one finished.
+  auto found = half_explored();
+  found->add_object(3, box(4.0f, 2.0f, 0.2f, 4.4f, 2.4f, 1.0f), 3.0f);
+  found->finalize();
+  EXPECT_EQ(next_streak(*found, first).streak, 0);
+  auto finished = make_room(4.0f);
+  finished->set_unknown(box(3.4f, 0.2f, 0.2f, 5.8f, 3.8f, 2.8f));
+  finished->add_object(1, box(1.0f, 0.8f, 0.2f, 1.5f, 1.3f, 1.0f), 0.5f);
+  finished->add_object(2, box(2.0f, 2.8f, 0.2f, 2.5f, 3.3f, 1.0f), 0.5f);
+  finished->finalize();
+  EXPECT_EQ(next_streak(*finished, first).streak, 0);
+}
+
 TEST(Plan, FrontiersBehindInvalidDepthEndTheRunAfterTheStall) {
   // Unknown space remains, but every history image says depth is invalid in every direction:
   // candidates are rejected and the current position's gains are masked to zero.

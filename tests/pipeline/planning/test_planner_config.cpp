@@ -64,6 +64,8 @@ TEST(PlannerConfig, RejectsBadValuesNamingTheField) {
       {"history_max_invalid_share", [](PlannerConfig& c) { c.history_max_invalid_share = -1; }},
       {"max_run_time", [](PlannerConfig& c) { c.max_run_time = 0; }},
       {"stall_iterations", [](PlannerConfig& c) { c.stall_iterations = 0; }},
+      {"progress_iterations", [](PlannerConfig& c) { c.progress_iterations = 0; }},
+      {"min_progress_volume", [](PlannerConfig& c) { c.min_progress_volume = -1.0f; }},
       {"horizontal_fov", [](PlannerConfig& c) { c.horizontal_fov = 7.0f; }},
       {"max_goal_shift", [](PlannerConfig& c) { c.max_goal_shift = -1.0f; }},
   };
