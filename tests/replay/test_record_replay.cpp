@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "foxglove/FrameTransform.pb.h"
 #include "foxglove/RawImage.pb.h"
 #include "log/log_reader.hpp"
 #include "log/mcap/check.hpp"
@@ -145,23 +146,68 @@ void copy_log(const fs::path& in, const fs::path& out,
 }
 
 TEST(RecordReplay, OneChangedDepthPixelFailsVerificationAtThatFrame) {
+  // One pixel of the sixth frame (or the first after it whose centre reading lies in 1..9 m)
+  // is set to the depth of a voxel centre 0.5 m in front of the centre reading, chosen so that
+  // the centre projects onto that pixel: the background map takes it as a hit where it held
+  // free space. A reading elsewhere may change no output at all (in projective integration a
+  // pixel matters only to the voxels whose centres project onto it, and a voxel clamped free
+  // or occupied stays as it is when confirmed), and then replay has nothing to detect.
   const fs::path dir = temp_dir();
-  ASSERT_TRUE(record(short_run(2.0), dir / "a.mcap").is_ok());
+  const auto config = short_run(2.0);
+  ASSERT_TRUE(record(config, dir / "a.mcap").is_ok());
+  // The camera poses by log time.
+  std::map<uint64_t, Eigen::Isometry3f> T_WC;
+  {
+    auto r = mcap::Reader::open((dir / "a.mcap").string());
+    ASSERT_TRUE(r.is_ok());
+    ASSERT_TRUE(r->read_messages({}, [&](const mcap::MessageView& v) {
+                   if (v.channel->topic != log::kTopicTf) return true;
+                   foxglove::FrameTransform tf;
+                   if (!tf.ParseFromArray(v.data.data(), int(v.data.size()))) return false;
+                   Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
+                   T.linear() =
+                       Eigen::Quaternionf(float(tf.rotation().w()), float(tf.rotation().x()),
+                                          float(tf.rotation().y()), float(tf.rotation().z()))
+                           .normalized()
+                           .toRotationMatrix();
+                   T.translation() =
+                       Eigen::Vector3f(float(tf.translation().x()), float(tf.translation().y()),
+                                       float(tf.translation().z()));
+                   T_WC[v.log_time] = T;
+                   return true;
+                 }).is_ok());
+  }
+  const pipeline::PipelineConfig resolved = config.resolved_pipeline();
+  const pipeline::PinholeCamera cam = resolved.camera;
+  const float r = resolved.background.resolution;
   int depth_seen = 0;
   uint64_t changed_time = 0;
+  uint64_t changed_frame = 0;
   copy_log(dir / "a.mcap", dir / "b.mcap", [&](const mcap::MessageView& v, std::string& bytes) {
-    if (v.channel->topic != log::kTopicCameraDepth || depth_seen++ != 5) return;
+    if (v.channel->topic != log::kTopicCameraDepth || changed_time || depth_seen++ < 5) return;
     foxglove::RawImage img;
     ASSERT_TRUE(img.ParseFromString(bytes));
     std::string data = img.data();
-    const size_t px = (120 * 320 + 160) * 2;  // the centre pixel, 16-bit little endian
-    uint16_t mm = uint16_t(uint8_t(data[px]) | uint8_t(data[px + 1]) << 8);
-    mm = mm > 1000 ? uint16_t(mm - 500) : uint16_t(mm + 500);
-    data[px] = char(mm & 0xff);
-    data[px + 1] = char(mm >> 8);
+    auto at = [&](int u, int w) { return size_t(w * cam.width + u) * 2; };  // 16-bit LE
+    const size_t c = at(cam.width / 2, cam.height / 2);
+    const float d = float(uint8_t(data[c]) | uint8_t(data[c + 1]) << 8) / 1000.0f;
+    auto pose = T_WC.find(v.log_time);
+    if (!(d >= 1.0f && d <= 9.0f) || pose == T_WC.end()) return;
+    const Eigen::Vector3f q_W =
+        pose->second * ((d - 0.5f) * cam.ray_C(float(cam.width / 2), float(cam.height / 2)));
+    const Eigen::Vector3f centre_W =
+        ((q_W / r).array().floor() + 0.5f).matrix() * r;  // that voxel's centre
+    const Eigen::Vector3f p = pose->second.inverse() * centre_W;
+    const int u = int(std::floor(cam.fx * p.x() / p.z() + cam.cx + 0.5f));
+    const int w = int(std::floor(cam.fy * p.y() / p.z() + cam.cy + 0.5f));
+    ASSERT_TRUE(u >= 0 && u < cam.width && w >= 0 && w < cam.height);
+    const uint16_t mm = uint16_t(std::lround(p.z() * 1000.0f));
+    data[at(u, w)] = char(mm & 0xff);
+    data[at(u, w) + 1] = char(mm >> 8);
     img.set_data(data);
     bytes = img.SerializeAsString();
     changed_time = v.log_time;
+    changed_frame = uint64_t(depth_seen - 1);
   });
   ASSERT_GT(changed_time, 0u);
   replay::ReplayOptions ro;
@@ -173,8 +219,10 @@ TEST(RecordReplay, OneChangedDepthPixelFailsVerificationAtThatFrame) {
   ASSERT_TRUE(bad.is_ok()) << bad.status().message();
   ASSERT_TRUE(bad->divergence);
   EXPECT_EQ(bad->divergence->time_ns, changed_time) << bad->divergence->describe();
-  EXPECT_EQ(bad->divergence->frame_index, 5u) << bad->divergence->describe();
-  EXPECT_EQ(bad->divergence->topic, log::kTopicBackgroundDelta) << bad->divergence->describe();
+  EXPECT_EQ(bad->divergence->frame_index, changed_frame) << bad->divergence->describe();
+  EXPECT_TRUE(bad->divergence->topic == log::kTopicBackgroundDelta ||
+              bad->divergence->topic == log::kTopicHistoryDelta)
+      << bad->divergence->describe();
   fs::remove_all(dir);
 }
 
