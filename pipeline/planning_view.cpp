@@ -73,19 +73,9 @@ class PipelinePlanningMap final : public PlanningMap {
     // Entropy counts only inside the map's bounds: the map never updates a voxel outside them,
     // so no view can gain anything there (the sky above a house without a ceiling).
     float t_lo = d_min, t_hi = d_max;
-    if (const Eigen::AlignedBox3f& box = bg_.config().bounds; !box.isEmpty()) {
-      const Eigen::Vector3f d = dir_W.normalized();
-      for (int a = 0; a < 3; ++a) {
-        if (std::abs(d[a]) < 1e-12f) {
-          if (origin_W[a] < box.min()[a] || origin_W[a] > box.max()[a]) t_hi = -1.0f;
-          continue;
-        }
-        float ta = (box.min()[a] - origin_W[a]) / d[a], tb = (box.max()[a] - origin_W[a]) / d[a];
-        if (ta > tb) std::swap(ta, tb);
-        t_lo = std::max(t_lo, ta);
-        t_hi = std::min(t_hi, tb);
-      }
-    }
+    if (!bg_.config().bounds.isEmpty() &&
+        !clip_ray(bg_.config().bounds, origin_W, dir_W.normalized(), &t_lo, &t_hi))
+      t_hi = -1.0f;
     bg_.march(origin_W, dir_W, d_max, [&](const OccupancyMap::RaySegment& s) {
       if (s.state == Occupancy::kOccupied) {
         ray.hit = true;

@@ -5,7 +5,9 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -56,5 +58,24 @@ struct PinholeCamera {
     return {fx * p_C.x() / p_C.z() + cx, fy * p_C.y() / p_C.z() + cy};
   }
 };
+
+// Slab test of the ray o + s d against `box`: narrows [*s0, *s1] to the part inside it and
+// returns whether any is left. An axis along which d is (almost) zero keeps the interval if o
+// lies within the box's extent on it.
+inline bool clip_ray(const Eigen::AlignedBox3f& box, const Eigen::Vector3f& o,
+                     const Eigen::Vector3f& d, float* s0, float* s1) {
+  if (box.isEmpty()) return false;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-12f) {
+      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
+      continue;
+    }
+    float ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    *s0 = std::max(*s0, ta);
+    *s1 = std::min(*s1, tb);
+  }
+  return *s0 <= *s1;
+}
 
 }  // namespace semexp::pipeline

@@ -85,27 +85,6 @@ ObjectSurfaceStats ObjectMap::surface_stats(float distance) const {
   return s;
 }
 
-namespace {
-
-// Ray / box slab test; returns [s0, s1] or nothing.
-bool clip_ray(const Eigen::AlignedBox3f& box, const Eigen::Vector3f& o, const Eigen::Vector3f& d,
-              float* s0, float* s1) {
-  if (box.isEmpty()) return false;
-  for (int a = 0; a < 3; ++a) {
-    if (std::abs(d[a]) < 1e-12f) {
-      if (o[a] < box.min()[a] || o[a] > box.max()[a]) return false;
-      continue;
-    }
-    float ta = (box.min()[a] - o[a]) / d[a], tb = (box.max()[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    *s0 = std::max(*s0, ta);
-    *s1 = std::min(*s1, tb);
-  }
-  return *s0 <= *s1;
-}
-
-}  // namespace
-
 std::optional<ObjectHit> ObjectMap::raycast(const Eigen::Vector3f& origin_W,
                                             const Eigen::Vector3f& dir_W, float t_max) const {
   const float n = dir_W.norm();
