@@ -142,9 +142,7 @@ class PipelinePlanningMap final : public PlanningMap {
   }
 
   uint64_t background_pending_count(float d_bg) const override { return bg_.occupied_beyond(d_bg); }
-  uint64_t background_close_count(float d_bg) const override {
-    return bg_.occupied_beyond(-1.0f) - bg_.occupied_beyond(d_bg);
-  }
+  uint64_t background_surface_count() const override { return bg_.occupied_beyond(-1.0f); }
   double explored_volume() const override { return bg_.explored_volume(bounds_); }
 
  private:

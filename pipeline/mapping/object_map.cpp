@@ -437,19 +437,6 @@ std::vector<const ObjectMap::Block*> ObjectMap::changed_blocks() const {
   return out;
 }
 
-bool ObjectMap::is_crossing_surface(const Eigen::Vector3i& v) const {
-  const ObjectVoxel* x = voxel(v);
-  if (!x || !x->observed() || !is_foreground(*x)) return false;
-  if (is_surface(*x)) return true;
-  for (int n = 0; n < 6; ++n) {
-    Eigen::Vector3i u = v;
-    u[n / 2] += n % 2 ? 1 : -1;
-    const ObjectVoxel* y = voxel(u);
-    if (y && y->observed() && (y->tsdf > 0) != (x->tsdf > 0)) return true;
-  }
-  return false;
-}
-
 void ObjectMap::refresh_surface(Block& b) {
   // Bit x + 8 y of word z is voxel (x, y, z): the neighbour at x - 1 of every voxel is the word
   // shifted left by one (column x = 0 from the -x block's column x = 7), y - 1 by eight, z - 1
@@ -507,15 +494,15 @@ void ObjectMap::clear_changes() {
       }
       b.changed[w] = 0;
     }
-    if (!b.refresh) refresh.push_back(&b), b.refresh = true;
+    refresh.push_back(&b);
     for (Block* o : b.neighbours) {
-      if (o && !o->refresh) refresh.push_back(o), o->refresh = true;
+      if (o) refresh.push_back(o);
     }
   }
-  for (Block* b : refresh) {
-    refresh_surface(*b);
-    b->refresh = false;
-  }
+  // Each block once; the order does not matter (only state bits are read, only surface written).
+  std::sort(refresh.begin(), refresh.end());
+  refresh.erase(std::unique(refresh.begin(), refresh.end()), refresh.end());
+  for (Block* b : refresh) refresh_surface(*b);
 }
 
 void ObjectMap::recompute_bounds() {

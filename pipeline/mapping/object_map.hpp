@@ -80,15 +80,18 @@ class ObjectMap {
     std::array<uint64_t, kBlockVoxels / 64> changed{};
     // Per-voxel state in the same bit layout (word z, bit x + 8 y), as of the last
     // clear_changes(): observed with TSDF > 0, observed with TSDF <= 0, observed foreground,
-    // in the one-voxel band (is_surface()), and the crossing surface (is_crossing_surface())
-    // computed from these and the neighbours' by word operations. The mask render visits only
-    // the crossing surface.
+    // in the one-voxel band (is_surface()), and the crossing surface computed from these and
+    // the neighbours' by word operations. The mask render visits only the crossing surface:
+    // observed foreground voxels in the band or next to an observed face neighbour on the
+    // other side of zero. Seen at a grazing angle, projective distances around a face grow
+    // beyond the band while the crossing stays where it is: by the band alone such a face
+    // vanished from the render after a few frames (and its detection, no longer matching,
+    // made a second object).
     std::array<uint64_t, kBlockVoxels / 64> positive{}, negative{}, foreground{}, band{};
     std::array<uint64_t, kBlockVoxels / 64> surface{};
     // The face-neighbour blocks -x, +x, -y, +y, -z, +z (nullptr: none), kept by allocate()
     // and drop_unobserved_blocks().
     std::array<Block*, 6> neighbours{};
-    bool refresh = false;  // scratch of clear_changes()
     bool any_changed() const {
       for (uint64_t w : changed) {
         if (w) return true;
@@ -123,13 +126,6 @@ class ObjectMap {
     return v.observed() && v.foreground >= foreground_min_ &&
            std::abs(int(v.tsdf)) < surface_tsdf_max_;
   }
-
-  // Observed foreground voxels at the zero crossing: in the one-voxel band of is_surface(), or
-  // next to an observed face neighbour on the other side of zero. Seen at a grazing angle, the
-  // projective distances around a face grow beyond the band while the crossing stays where it
-  // is: by the band alone such a face vanished from the render after a few frames (and its
-  // detection, no longer matching, made a second object). Block::surface holds it per voxel.
-  bool is_crossing_surface(const Eigen::Vector3i& v) const;
 
   // First zero crossing (outside to inside) along origin_W + t dir_W, t in [0, t_max];
   // dir_W need not be normalised (t is then in its units). Trilinear TSDF, only where all 8

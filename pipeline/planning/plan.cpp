@@ -71,7 +71,8 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
   // Termination before planning (IV-D5).
   Termination& term = out.termination;
   term.frontiers = uint32_t(map.frontier_centres().size());
-  for (const auto& o : map.objects())
+  const std::vector<KnownObject> known = map.objects();
+  for (const auto& o : known)
     if (!(o.max_min_observed_distance <= config.d_obj)) ++term.unfinished_objects;
   term.background_pending = map.background_pending_count(config.d_bg);
   term.low_gain_streak = state.low_gain_streak;
@@ -80,9 +81,11 @@ Result<Plan> plan(const PlanningMap& map, const PlannerState& state, const Plann
     return error(ErrorCode::kBadInput, "PlanningMap::explored_volume: must be finite and >= 0");
   // Progress since the last iteration that made some (see PlannerConfig).
   {
-    const uint32_t objects = uint32_t(map.objects().size());
+    const uint32_t objects = uint32_t(known.size());
     const uint32_t finished = objects - term.unfinished_objects;
-    const uint64_t close = map.background_close_count(config.d_bg);
+    const uint64_t surface = map.background_surface_count();
+    const uint64_t close =
+        surface > term.background_pending ? surface - term.background_pending : 0;
     const Progress& ref = state.progress;
     const bool progressed =
         !ref.valid || term.explored_volume - ref.explored_volume >= config.min_progress_volume ||

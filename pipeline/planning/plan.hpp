@@ -23,7 +23,7 @@ namespace semexp::pipeline {
 struct Progress {
   bool valid = false;             // false before the first iteration
   double explored_volume = 0.0;   // m^3, PlanningMap::explored_volume()
-  uint64_t background_close = 0;  // PlanningMap::background_close_count(d_bg)
+  uint64_t background_close = 0;  // surface count less the pending count (within d_bg)
   uint32_t objects = 0;
   uint32_t finished_objects = 0;
   int streak = 0;  // consecutive iterations since, without progress

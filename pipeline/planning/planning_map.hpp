@@ -160,10 +160,10 @@ class PlanningMap {
   // The number of occupied background leaves whose minimum observed distance is larger than
   // d_bg (m): surfaces not yet seen from close enough (termination, paper IV-D5).
   virtual uint64_t background_pending_count(float d_bg) const = 0;
-  // The number of occupied background leaves observed from within d_bg (m): the surface seen
-  // close enough (progress, see PlannerConfig::min_progress_surface). Unlike the pending
-  // count, newly found far surfaces do not offset it.
-  virtual uint64_t background_close_count(float d_bg) const = 0;
+  // The number of occupied background leaves. Less the pending count, the surface seen from
+  // close enough (progress, see PlannerConfig::min_progress_surface), which newly found far
+  // surfaces do not offset as they do the pending count.
+  virtual uint64_t background_surface_count() const = 0;
 
   // The observed (free or occupied) volume inside sampling_bounds(), m^3: the exploration's
   // progress (termination, see PlannerConfig::min_progress_volume).

@@ -309,13 +309,26 @@ TEST(Matching, TheExtentStaysOnTheDetectionsOverAFlight) {
   // The crossing surface the render uses (word operations on per-block state bits, kept across
   // blocks) is, voxel for voxel, the one of the definition; and replaying the deltas into a
   // fresh map rebuilds the same.
-  auto check = [](const ObjectMap& obj, const char* what) {
+  // The definition, voxel by voxel through voxel() lookups.
+  auto crossing = [](const ObjectMap& obj, const Eigen::Vector3i& v) {
+    const ObjectVoxel* x = obj.voxel(v);
+    if (!x || !x->observed() || !obj.is_foreground(*x)) return false;
+    if (obj.is_surface(*x)) return true;
+    for (int n = 0; n < 6; ++n) {
+      Eigen::Vector3i u = v;
+      u[n / 2] += n % 2 ? 1 : -1;
+      const ObjectVoxel* y = obj.voxel(u);
+      if (y && y->observed() && (y->tsdf > 0) != (x->tsdf > 0)) return true;
+    }
+    return false;
+  };
+  auto check = [&](const ObjectMap& obj, const char* what) {
     size_t surface = 0, band = 0;
     obj.for_each_block([&](const ObjectMap::Block& b) {
       for (int i = 0; i < ObjectMap::kBlockVoxels; ++i) {
         const Eigen::Vector3i v = b.coord * 8 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
         const bool bit = (b.surface[size_t(i) >> 6] >> (i & 63)) & 1;
-        ASSERT_EQ(bit, obj.is_crossing_surface(v)) << what << " voxel " << v.transpose();
+        ASSERT_EQ(bit, crossing(obj, v)) << what << " voxel " << v.transpose();
         surface += bit;
         band += obj.is_surface(b.voxels[size_t(i)]);
       }

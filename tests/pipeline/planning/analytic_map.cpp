@@ -316,12 +316,6 @@ uint64_t AnalyticMap::background_pending_count(float d_bg) const {
   return n;
 }
 
-uint64_t AnalyticMap::background_close_count(float d_bg) const {
-  uint64_t n = 0;
-  for (size_t i : surface_) n += min_obs_[i] <= d_bg;
-  return n;
-}
-
 double AnalyticMap::explored_volume() const {
   size_t n = 0;
   for (Cell c : cells_) n += c != Cell::kUnknown;

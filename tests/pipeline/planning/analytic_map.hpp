@@ -57,7 +57,7 @@ class AnalyticMap : public PlanningMap {
   std::vector<KnownObject> objects() const override;
   const Image<uint8_t>* history_image(const Eigen::Vector3f& p_W) const override;
   uint64_t background_pending_count(float d_bg) const override;
-  uint64_t background_close_count(float d_bg) const override;
+  uint64_t background_surface_count() const override { return surface_.size(); }
   double explored_volume() const override;
 
   static constexpr float kHistoryCell = 1.0f;

@@ -275,8 +275,9 @@ TEST(Plan, ProgressIsExploredVolumeSurfacesSeenCloserOrObjects) {
   auto closer = half_explored();
   closer->set_min_observed(box(0, 0, 0, 0.2f, 4, 3), 1.0f);
   closer->finalize();
-  ASSERT_GT(closer->background_close_count(c.d_bg),
-            map->background_close_count(c.d_bg) + c.min_progress_surface);
+  ASSERT_EQ(closer->background_surface_count(), map->background_surface_count());
+  ASSERT_GT(map->background_pending_count(c.d_bg),
+            closer->background_pending_count(c.d_bg) + c.min_progress_surface);
   EXPECT_EQ(next_streak(*closer, first).streak, 0);
 
   // A new object, or one finished.
