@@ -2,7 +2,7 @@
 // + 16-bit depth + 16-bit instance mask per frame (three messages), realistic content (smooth
 // depth with noise, textured colour, piecewise-constant instance ids). Compression lz4 and
 // zstd level 1, 4 MiB chunks, CRCs on. MB/s are of message payload (1e6 bytes) per CPU-second
-// (thread CPU time for semexp, process CPU time for node), best of 3 (node: 2) runs, so a
+// (thread CPU time for semexp, process CPU time for node), best of 3 runs on each side, so a
 // loaded machine does not distort the comparison; the file goes to the page cache.
 //
 //   build/bench/log/bench_log_mcap [frames=300] [dir=/tmp]

@@ -86,7 +86,7 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
   Statistics counted;
   std::optional<uint64_t> data_end_at, first_summary_at, first_offset_at;
   std::optional<std::pair<uint64_t, Footer>> footer;
-  std::vector<uint8_t> buf;
+  ByteBuffer buf;
   int last_chunk = -1;  // the chunk MessageIndex records refer to
 
   auto define_schema = [&](const Schema& s, uint64_t at, bool in_summary) {
@@ -451,7 +451,7 @@ struct Recovery {
   std::string name;
   Writer* w = nullptr;
   RecoveryReport rep;
-  std::vector<uint8_t> buf;
+  ByteBuffer buf;
   uint64_t chunk_bytes_kept = 0, chunk_messages_kept = 0;
   std::set<uint16_t> bad_channels;
 

@@ -2,6 +2,7 @@
 
 #include <lz4frame.h>
 #include <zstd.h>
+#include <zstd_errors.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -563,8 +564,8 @@ struct Step {
 // that the data produces exactly `want` bytes and ends at the end of a frame. The same checks for
 // every codec.
 template <typename StepFn>
-Status drain(StepFn&& step, const char* codec, size_t want, std::vector<uint8_t>* out,
-             const Location& loc, uint64_t pos) {
+Status drain(StepFn&& step, const char* codec, size_t want, ByteBuffer* out, const Location& loc,
+             uint64_t pos) {
   size_t produced = 0;
   for (;;) {
     if (produced == out->size()) {
@@ -611,8 +612,7 @@ Status drain(StepFn&& step, const char* codec, size_t want, std::vector<uint8_t>
 }  // namespace
 
 Status decompress(std::string_view compression, std::span<const uint8_t> in,
-                  uint64_t uncompressed_size, std::vector<uint8_t>* out, const Location& loc,
-                  uint64_t pos) {
+                  uint64_t uncompressed_size, ByteBuffer* out, const Location& loc, uint64_t pos) {
   if (uncompressed_size > kMaxChunkUncompressed) {
     return bad(loc, pos,
                "chunk uncompressed size " + std::to_string(uncompressed_size) +
@@ -635,6 +635,29 @@ Status decompress(std::string_view compression, std::span<const uint8_t> in,
   if (compression == "zstd") {
     static thread_local ZSTD_DCtx* dctx = ZSTD_createDCtx();
     ZSTD_DCtx_reset(dctx, ZSTD_reset_session_only);
+    // One call straight into the output when the frame header agrees with the declared size and
+    // the ratio is plausible (at most 64:1, so a lying header cannot make a large allocation);
+    // streaming would decode into the context's window and copy from there.
+    if (ZSTD_getFrameContentSize(in.data(), in.size()) == uint64_t{want} &&
+        want <= std::max<size_t>(in.size() * 64, 1 << 16)) {
+      out->resize(want);
+      const size_t r = ZSTD_decompressDCtx(dctx, out->data(), want, in.data(), in.size());
+      if (ZSTD_isError(r)) {
+        return bad(loc, pos,
+                   ZSTD_getErrorCode(r) == ZSTD_error_dstSize_tooSmall
+                       ? "zstd chunk decompresses to more than its declared " +
+                             std::to_string(want) + " bytes"
+                       : std::string("zstd: ") + ZSTD_getErrorName(r),
+                   ErrorCode::kCorrupt);
+      }
+      if (r != want) {
+        return bad(loc, pos,
+                   "chunk decompresses to " + std::to_string(r) + " bytes but declares " +
+                       std::to_string(want),
+                   ErrorCode::kCorrupt);
+      }
+      return {};
+    }
     ZSTD_inBuffer ib{in.data(), in.size(), 0};
     auto step = [&](uint8_t* dst, size_t cap) -> Result<Step> {
       ZSTD_outBuffer ob{dst, cap, 0};

@@ -11,6 +11,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/byte_buffer.hpp"
 #include "common/result.hpp"
 #include "log/mcap/records.hpp"
 
@@ -157,7 +158,7 @@ inline constexpr uint64_t kMaxChunkUncompressed = uint64_t{2} << 30;
 // The output grows only as the decompressor produces bytes, so a lying size cannot make it
 // allocate much more than the real content.
 Status decompress(std::string_view compression, std::span<const uint8_t> in,
-                  uint64_t uncompressed_size, std::vector<uint8_t>* out, const Location& loc,
+                  uint64_t uncompressed_size, semexp::ByteBuffer* out, const Location& loc,
                   uint64_t pos);
 
 }  // namespace semexp::mcap::detail

@@ -344,7 +344,7 @@ Status Reader::scan() {
   std::vector<ChunkIndex> found;
   std::vector<AttachmentIndex> attachments;
   std::vector<MetadataIndex> metadata;
-  std::vector<uint8_t> buf;
+  ByteBuffer buf;
   Record rec;
   auto add_schema = [&](Schema s, uint64_t where) {
     auto [it, inserted] = schemas_.emplace(s.id, s);
@@ -519,7 +519,7 @@ Status Reader::read_messages(const ReadOptions& options,
   };
   std::priority_queue<Pending, std::vector<Pending>, decltype(later)> heap(later);
   struct Loaded {
-    std::vector<uint8_t> data;
+    ByteBuffer data;
     size_t pending = 0;
   };
   std::vector<Loaded> bufs;

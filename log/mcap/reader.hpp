@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "common/byte_buffer.hpp"
 #include "common/result.hpp"
 #include "log/mcap/records.hpp"
 
@@ -85,7 +86,7 @@ class RecordReader {
   bool in_chunk_ = false;
   uint64_t chunk_offset_ = 0;
   size_t chunk_pos_ = 0;
-  std::vector<uint8_t> chunk_;
+  ByteBuffer chunk_;
 };
 
 struct MessageView {

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "common/byte_buffer.hpp"
 #include "common/result.hpp"
 #include "log/mcap/records.hpp"
 
@@ -122,7 +123,7 @@ class Writer {
   std::vector<int32_t> slot_of_channel_;                // index = id: slot in slots_, or -1
   std::vector<ChunkSlot> slots_;
   size_t slots_used_ = 0;
-  std::vector<uint8_t> compressed_;
+  ByteBuffer compressed_;
   void* zstd_ = nullptr;
   void* lz4_ = nullptr;
 

@@ -85,7 +85,7 @@ async function main() {
   for (const [name, fn] of Object.entries(codecs)) {
     const file = path.join(dir, `mcap_core_bench_${name}.mcap`);
     let wbest = Infinity, rbest = Infinity;
-    for (let rep = 0; rep < 2; rep++) {
+    for (let rep = 0; rep < 3; rep++) {
       wbest = Math.min(wbest, await write(file, payload, frames, fn));
       const [t, n] = await read(file, handlers);
       if (n !== payload.byteLength) throw new Error(`read ${n} of ${payload.byteLength} bytes`);
