@@ -25,6 +25,9 @@ void describe(V& v, OccupancyMapConfig& c) {
   v.field("invalid_clear_distance", c.invalid_clear_distance);
   v.field("initial_free_radius", c.initial_free_radius);
   v.field("colour_max_weight", c.colour_max_weight);
+  v.field("free_space_distance", c.free_space_distance);
+  v.field("defer_border_blocks", c.defer_border_blocks);
+  v.field("coarsen_free_margin", c.coarsen_free_margin);
   v.field("bounds", c.bounds);
 }
 

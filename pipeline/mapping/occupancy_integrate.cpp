@@ -155,6 +155,8 @@ OccupancyMap::Impl::Impl(const OccupancyMapConfig& c) : config(c) {
       int16_t(std::gcd(std::gcd(int(hit_q), -int(miss_q)), std::gcd(-int(min_q), int(max_q))));
   occ_thr_q = c.occupied_threshold / kLogOddsScale;
   free_thr_q = c.free_threshold / kLogOddsScale;
+  coarsen_max_q = int16_t(
+      std::clamp(int(min_q) + int(quantise_lo(c.coarsen_free_margin)), int(min_q), int(max_q)));
   bounded = !c.bounds.isEmpty();
   bounds = c.bounds;
 }
@@ -255,17 +257,21 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   const Voxel* v = fine(b);
   // Collapse to one coarse value when every voxel is the same, or every voxel is clamped free
   // (then the block keeps the smallest range of its voxels: free space needs no finer one).
-  bool same = true, clamped_free = true;
+  bool same = true, all_free = true;
   uint16_t dmin = kNoDist;
-  for (int i = 0; i < kBlockVoxels && (same || clamped_free); ++i) {
+  int16_t lmax = min_q;
+  for (int i = 0; i < kBlockVoxels && (same || all_free); ++i) {
     same = same && v[i] == v[0];
-    clamped_free = clamped_free && v[i].observed() && v[i].lo == min_q;
+    all_free = all_free && is_free(v[i]);
     dmin = std::min(dmin, v[i].dist);
+    lmax = std::max(lmax, v[i].lo);
   }
+  // Free-space ranges are per voxel: such blocks collapse only when clamped.
+  all_free = all_free && (lmax == min_q || (!config.free_space_distance && lmax <= coarsen_max_q));
   const uint64_t morton = block_morton(b.key.x(), b.key.y(), b.key.z());
-  if (same || clamped_free) {
+  if (same || all_free) {
     Voxel c = v[0];
-    if (!same) c = Voxel{min_q, dmin, Rgb8{}, kObservedBit};
+    if (!same) c = Voxel{lmax, dmin, Rgb8{}, kObservedBit};
     release_slab(b);
     b.coarse = c;
     entries.resize(entry_begin);

@@ -204,6 +204,7 @@ struct OccupancyMap::Impl {
   int16_t hit_q, miss_q, min_q, max_q;
   int16_t lo_step;  // gcd of the four: every stored log-odds is min_q + k lo_step (delta code k)
   float occ_thr_q, free_thr_q;  // thresholds in stored units
+  int16_t coarsen_max_q;        // log-odds up to which a wholly free block collapses
   bool bounded;
   Eigen::AlignedBox3f bounds;
 

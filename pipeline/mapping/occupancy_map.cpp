@@ -54,6 +54,10 @@ Status OccupancyMapConfig::validate() const {
   if (!(colour_max_weight >= 1 && colour_max_weight <= 127))
     return bad("colour_max_weight",
                "must be in [1, 127], got " + std::to_string(colour_max_weight));
+  if (!(std::isfinite(coarsen_free_margin) && coarsen_free_margin >= 0.0f &&
+        coarsen_free_margin <= log_odds_max - log_odds_min))
+    return bad("coarsen_free_margin",
+               "must be in [0, log_odds_max - log_odds_min], got " + f(coarsen_free_margin));
   if (!bounds.isEmpty() && !(bounds.min().allFinite() && bounds.max().allFinite()))
     return bad("bounds", "must be finite (or empty for unbounded)");
   return Status::ok();

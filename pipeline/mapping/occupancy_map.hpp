@@ -77,6 +77,14 @@ struct OccupancyMapConfig {
   // sides unknown until seen whole; on the house sequence it saves 12 % of the delta bytes and
   // 5 % of the fine blocks, for 2 % less explored volume (bench/mapping --defer).
   bool defer_border_blocks = false;
+  // A fine block whose voxels are all observed free, none more than this (log-odds) above the
+  // clamping minimum, becomes one coarse node holding the largest (least free) log-odds of its
+  // voxels, so that free space away from surfaces is updated per block instead of voxel by
+  // voxel while each voxel steps towards the clamp. No voxel becomes more free than its
+  // measurements say; a collapsed voxel needs fewer hits to turn occupied, hence a margin of
+  // two misses by default. 0 collapses only blocks clamped free. Not with free_space_distance,
+  // which keeps a range per free voxel.
+  float coarsen_free_margin = 0.8f;
   // Voxels whose centre is outside `bounds` are never updated; an empty box (the default) means
   // unbounded.
   Eigen::AlignedBox3f bounds;

@@ -171,6 +171,7 @@ TEST(OccupancyMap, AgreesWithDenseProjectiveReference) {
     OccupancyMapConfig cfg;
     cfg.free_space_distance = seed == 2;
     cfg.defer_border_blocks = seed == 1;
+    cfg.coarsen_free_margin = 0.0f;  // voxel-exact log-odds (see the test below)
     OccupancyMap map(cfg);
     const Eigen::Vector3i k0 = map.voxel_key(room.inside.min()) - Eigen::Vector3i::Constant(2);
     const Eigen::Vector3i k1 = map.voxel_key(room.inside.max()) + Eigen::Vector3i::Constant(2);
@@ -219,6 +220,47 @@ TEST(OccupancyMap, AgreesWithDenseProjectiveReference) {
     EXPECT_GT(fine, 1000u);
     EXPECT_LE(range_bad, fine / 1000);
     EXPECT_GE(double(exact) / double(fine), 0.9);
+  }
+}
+
+// With coarsen_free_margin, a block wholly free collapses to its least free voxel: no voxel is
+// ever more free than the reference says, states agree almost everywhere, and fewer blocks are
+// held fine.
+TEST(OccupancyMap, CoarsenedFreeBlocksAreNeverMoreFreeThanMeasured) {
+  for (uint64_t seed : {1ull, 2ull}) {
+    const Room room = cluttered_room(seed);
+    OccupancyMapConfig cfg, exact_cfg;
+    // Any free block collapses (the default margin needs longer sequences than this one).
+    cfg.coarsen_free_margin = cfg.log_odds_max - cfg.log_odds_min;
+    exact_cfg.coarsen_free_margin = 0.0f;
+    OccupancyMap map(cfg), exact(exact_cfg);
+    const Eigen::Vector3i k0 = map.voxel_key(room.inside.min()) - Eigen::Vector3i::Constant(2);
+    const Eigen::Vector3i k1 = map.voxel_key(room.inside.max()) + Eigen::Vector3i::Constant(2);
+    DenseGrid ref(k0, k1 - k0 + Eigen::Vector3i::Ones(), cfg.resolution);
+    PinholeCamera cam;
+    for (const auto& T : random_poses(seed * 77, 6)) {
+      const DepthFrame frame = testing::render(room, cam, T, false);
+      ASSERT_TRUE(map.integrate(frame).is_ok());
+      ASSERT_TRUE(exact.integrate(frame).is_ok());
+      testing::integrate_projective(ref, frame, cfg);
+    }
+    size_t total = 0, state_mismatch = 0, more_free = 0, raised = 0;
+    for (int z = 0; z < ref.n.z(); ++z)
+      for (int y = 0; y < ref.n.y(); ++y)
+        for (int x = 0; x < ref.n.x(); ++x) {
+          const Eigen::Vector3i k = k0 + Eigen::Vector3i(x, y, z);
+          const size_t i = ref.index(k);
+          const Eigen::Vector3f p = ref.centre(k);
+          ++total;
+          state_mismatch += map.occupancy(p) != ref.state(i, cfg);
+          // Rounding at the band's edges (see above) allows a few the other way.
+          more_free += map.log_odds(p) < ref.lo[i] - 1e-4f;
+          raised += map.log_odds(p) > ref.lo[i] + 1e-4f;
+        }
+    EXPECT_LE(more_free, total / 10000) << "seed " << seed;
+    EXPECT_LE(state_mismatch, total / 100) << "seed " << seed;
+    EXPECT_GT(raised, 0u) << "seed " << seed << ": nothing was coarsened";
+    EXPECT_LT(map.fine_block_count(), exact.fine_block_count()) << "seed " << seed;
   }
 }
 
