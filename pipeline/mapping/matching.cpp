@@ -228,17 +228,19 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
     if (best_id != 0 && float(contained_in) >= config.min_containment_share * float(count)) {
       contained.emplace_back(float(best_in) / float(count), int(i), best_id);
     } else if (config.min_coverage > 0.0f) {
-      // Coverage, the other direction: the detection lies mostly on one same-class object's
-      // rendered pixels (the object's render is larger: the union of earlier masks, seen from
-      // here). The object covering most of it is the candidate.
-      size_t best_cover = 0;
+      // Coverage, the other direction: the detection lies mostly on same-class objects'
+      // rendered pixels (an object's render is larger: the union of earlier masks, seen from
+      // here; or the detection spans objects that were split). The object covering most of it
+      // is the candidate.
+      size_t best_cover = 0, total_cover = 0;
       uint32_t cover_id = 0;
       for (const auto& [id, in] : inter) {
         auto cls = object_class.find(id);
         if (cls == object_class.end() || cls->second != det.class_name) continue;
+        total_cover += in;
         if (in > best_cover) best_cover = in, cover_id = id;
       }
-      if (cover_id != 0 && float(best_cover) >= config.min_coverage * float(count))
+      if (cover_id != 0 && float(total_cover) >= config.min_coverage * float(count))
         contained.emplace_back(float(best_cover) / float(count), int(i), cover_id);
     }
   }

@@ -48,9 +48,12 @@ struct MatchingConfig {
   float min_containment = 0.8f;
   float min_containment_share = 0.2f;
   // Beyond the paper, too: failing that, a detection of which at least `min_coverage` lies on
-  // one same-class object's rendered pixels matches that object (an object's render grows as
-  // the union of the masks it was built from, so one new mask can have a low IoU with it while
-  // lying wholly on it). 0 disables it.
+  // same-class objects' rendered pixels matches the one it overlaps most (an object's render
+  // grows as the union of the masks it was built from, so one new mask can have a low IoU with
+  // it while lying wholly on it). Counting all same-class objects, not the largest alone,
+  // keeps a detection that spans two overlapping copies of one object, each with under half
+  // of its pixels, from starting a third: such copies otherwise multiply, one per frame, as
+  // each new one takes pixels from the others. 0 disables it.
   float min_coverage = 0.5f;
   Status validate() const;
 };

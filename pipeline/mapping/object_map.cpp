@@ -352,6 +352,11 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
           const float sdf = (d - p.z()) * range * inv_z;
           if (sdf < -trunc) continue;
           ObjectVoxel& vox = blk.voxels[size_t(i)];
+          // An undetected object's depth refines what is known of it and adds nothing: a new
+          // voxel would start at the unknown foreground prior, which counts as foreground, so
+          // the render would spread over whatever surface lies next to the object (another
+          // chair, the floor) and take later detections of it.
+          if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
           // A voxel already held at the truncation distance (free) that is measured free again
           // is left as it is: counting such measurements in its weight would change every voxel
           // in front of the surface at every frame (the deltas) and only make a later surface

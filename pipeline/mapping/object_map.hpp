@@ -65,7 +65,7 @@ enum class PixelLabel : uint8_t {
   kSkip = 0,
   kBackground = 1,    // depth and colour, foreground measurement 0 (not in the detection)
   kForeground = 2,    // depth and colour, foreground measurement 1 (in the detection mask)
-  kNoForeground = 3,  // depth and colour only (visible but undetected object)
+  kNoForeground = 3,  // depth and colour of observed voxels only (visible, undetected object)
 };
 
 class ObjectMap {

@@ -238,6 +238,54 @@ TEST(Matching, PartOfAKnownObjectIsMatchedByCoverage) {
   }
 }
 
+// Two overlapping copies of one chair (a duplicate made earlier) split its render between
+// them: a detection with 35 % of its pixels on each, whose renders both reach far outside it,
+// passes neither IoU, containment nor coverage by one object. Coverage counts both: it matches
+// the one it overlaps most instead of starting a third copy.
+TEST(Matching, DetectionSpanningSplitCopiesIsMatchedByCoverage) {
+  const int W = 320, H = 240;
+  DepthFrame frame;
+  frame.camera.width = W;
+  frame.camera.height = H;
+  frame.depth = Image<float>(W, H, 2.0f);
+  ObjectMaskImage rendered;
+  rendered.id = Image<uint32_t>(W, H, 0);
+  rendered.depth = Image<float>(W, H, 0.0f);
+  Detection det{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
+  // Detection: x in [100, 200), y in [80, 180). Object 1 owns x in [40, 135), object 2 x in
+  // [135, 170) and [200, 280) on rows [60, 200): 35 % of the detection each, 30 % on neither.
+  for (int y = 80; y < 180; ++y)
+    for (int x = 100; x < 200; ++x) det.mask.at(x, y) = 1;
+  for (int y = 60; y < 200; ++y)
+    for (int x = 40; x < 280; ++x) {
+      const uint32_t id = x < 135 ? 1 : (x < 170 || x >= 200) ? 2 : 0;
+      if (!id) continue;
+      rendered.id.at(x, y) = id;
+      rendered.depth.at(x, y) = 2.0f;
+      ObjectMaskImage::Stats& st = rendered.visible[id];
+      ++st.pixels;
+    }
+  const std::map<uint32_t, std::string> classes = {{1, "chair"}, {2, "chair"}};
+  for (const bool coverage : {true, false}) {
+    MatchingConfig mc;
+    if (!coverage) mc.min_coverage = 0.0f;
+    const auto d = associate({det}, frame, rendered, classes, mc);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_LT(d[0].iou, mc.iou_threshold);
+    if (coverage) {
+      EXPECT_EQ(d[0].outcome, MatchOutcome::kMatched);
+      EXPECT_EQ(d[0].object_id, 1u);  // 3500 pixels on object 1, 3500 on 2: ties go to the first
+      EXPECT_TRUE(d[0].by_containment);
+    } else {
+      EXPECT_EQ(d[0].outcome, MatchOutcome::kCreated);
+    }
+  }
+  // A detection mostly on a chair of another class's render is still new.
+  const std::map<uint32_t, std::string> other = {{1, "chair"}, {2, "table"}};
+  EXPECT_EQ(associate({det}, frame, rendered, other, MatchingConfig{})[0].outcome,
+            MatchOutcome::kCreated);
+}
+
 TEST(Matching, ObjectSeenFromTheOtherSideIsNotDuplicated) {
   // One chair (a box) seen from the front and above, then from straight behind: its known
   // front face now lies 0.4 m behind the back face the camera measures. That back face is
@@ -270,6 +318,59 @@ TEST(Matching, ObjectSeenFromTheOtherSideIsNotDuplicated) {
   EXPECT_EQ(up->decisions[0].outcome, MatchOutcome::kMatched);
   EXPECT_FALSE(up->decisions[0].by_containment);
   EXPECT_EQ(maps.objects().size(), 1u);
+}
+
+TEST(Matching, AnUndetectedObjectDoesNotSpreadOntoItsNeighbour) {
+  // Chair A (detected once) with chair B pressed against its side, then 30 frames circling
+  // both with no detection at all: A gets depth and colour, but its render must not creep onto
+  // B. It did, when new voxels from undetected frames kept the unknown foreground prior (which
+  // counts as foreground): the render took B's pixels, whose depth made more such voxels, and
+  // a later detection of B lay on A's render; then the matching rules gave B to A, or B's
+  // detection made a new object every frame.
+  const std::vector<Shape> shapes = {
+      Shape::box({-6.0f, -6.0f, -0.2f}, {6.0f, 6.0f, 0.0f}, 0, {90, 90, 90}),
+      Shape::box({2.0f, -0.2f, 0.0f}, {2.4f, 0.2f, 0.8f}, 1, {200, 30, 30}),
+      Shape::box({2.0f, 0.2f, 0.0f}, {2.4f, 0.6f, 0.8f}, 2, {30, 200, 30})};
+  const Eigen::Vector3f centre(2.2f, 0.2f, 0.4f);
+  auto view = [&](int i) {
+    const float a = float(M_PI) * (0.7f + 0.6f * float(i) / 30.0f);
+    return render(
+        shapes,
+        look_at(centre + Eigen::Vector3f(1.5f * std::cos(a), 1.5f * std::sin(a), 0.8f), centre));
+  };
+  ObjectMaps maps(ObjectMapConfig{}, MatchingConfig{});
+  const auto first = view(0);
+  ASSERT_TRUE(
+      maps.integrate(first.frame, {detection_of(first, 1, "chair")}, first.frame.depth).is_ok());
+  ASSERT_EQ(maps.objects().size(), 1u);
+  const ObjectMap& a = *maps.objects()[0];
+  auto on_b = [&] {
+    // Foreground surface voxels of A more than two voxels inside B.
+    size_t n = 0;
+    for (const auto& bc : a.sorted_block_coords()) {
+      const auto& vox = a.block(bc)->voxels;
+      for (int i = 0; i < 512; ++i) {
+        const Eigen::Vector3i v = bc * 8 + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+        if (a.is_surface(vox[size_t(i)]) && a.voxel_centre(v).y() > 0.2f + 2.0f * a.resolution())
+          ++n;
+      }
+    }
+    return n;
+  };
+  const size_t before = on_b();
+  size_t weight_up = 0;
+  for (int i = 1; i <= 30; ++i) {
+    const auto r = view(i);
+    auto up = maps.integrate(r.frame, {}, r.frame.depth);
+    ASSERT_TRUE(up.is_ok());
+    weight_up += up->changed_voxels;
+  }
+  EXPECT_GT(weight_up, 1000u) << "A was integrated while undetected";
+  EXPECT_LE(on_b(), before) << "A's surface spread onto B";
+  const auto last = view(30);
+  auto up = maps.integrate(last.frame, {detection_of(last, 2, "chair")}, last.frame.depth);
+  ASSERT_TRUE(up.is_ok());
+  EXPECT_EQ(up->decisions[0].outcome, MatchOutcome::kCreated) << "B is a chair of its own";
 }
 
 TEST(Matching, TheExtentStaysOnTheDetectionsOverAFlight) {
