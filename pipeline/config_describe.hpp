@@ -51,6 +51,7 @@ void describe(V& v, MatchingConfig& c) {
   v.field("min_containment", c.min_containment);
   v.field("min_containment_share", c.min_containment_share);
   v.field("min_coverage", c.min_coverage);
+  v.field("min_inside_extent", c.min_inside_extent);
 }
 
 template <class V>

@@ -28,6 +28,8 @@ Status MatchingConfig::validate() const {
     return bad("min_containment_share must be in [0, 1]");
   if (!std::isfinite(min_coverage) || min_coverage < 0.0f || min_coverage > 1.0f)
     return bad("min_coverage must be in [0, 1]");
+  if (!std::isfinite(min_inside_extent) || min_inside_extent < 0.0f || min_inside_extent > 1.0f)
+    return bad("min_inside_extent must be in [0, 1]");
   return Status::ok();
 }
 
@@ -179,7 +181,8 @@ Status validate_detections(const std::vector<Detection>& detections, const Pinho
 std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
                                      const DepthFrame& frame, const ObjectMaskImage& rendered,
                                      const std::map<uint32_t, std::string>& object_class,
-                                     const MatchingConfig& config) {
+                                     const MatchingConfig& config,
+                                     const std::map<uint32_t, Eigen::AlignedBox3f>& object_extent) {
   const PinholeCamera& cam = frame.camera;
   const size_t n_pixels = size_t(cam.width) * size_t(cam.height);
   std::vector<MatchDecision> out(detections.size());
@@ -225,6 +228,7 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
         if (in > best_in) best_in = in, best_id = id;
       }
     }
+    const size_t n_fallback = contained.size();
     if (best_id != 0 && float(contained_in) >= config.min_containment_share * float(count)) {
       contained.emplace_back(float(best_in) / float(count), int(i), best_id);
     } else if (config.min_coverage > 0.0f) {
@@ -242,6 +246,38 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
       }
       if (cover_id != 0 && float(total_cover) >= config.min_coverage * float(count))
         contained.emplace_back(float(best_cover) / float(count), int(i), cover_id);
+    }
+    if (contained.size() == n_fallback && config.min_inside_extent > 0.0f) {
+      // The 3D rule: the detection's measured points (every other pixel in each direction)
+      // inside same-class extents grown by the occlusion tolerance.
+      std::vector<std::pair<uint32_t, Eigen::AlignedBox3f>> boxes;
+      for (const auto& [id, box] : object_extent) {
+        auto cls = object_class.find(id);
+        if (cls == object_class.end() || cls->second != det.class_name || box.isEmpty()) continue;
+        boxes.emplace_back(
+            id,
+            Eigen::AlignedBox3f(box.min() - Eigen::Vector3f::Constant(config.occlusion_tolerance),
+                                box.max() + Eigen::Vector3f::Constant(config.occlusion_tolerance)));
+      }
+      if (!boxes.empty()) {
+        std::vector<size_t> inside(boxes.size(), 0);
+        size_t points = 0;
+        for (int y = 0; y < cam.height; y += 2)
+          for (int x = 0; x < cam.width; x += 2) {
+            const size_t k = size_t(y) * size_t(cam.width) + size_t(x);
+            const float d = frame.depth.data[k];
+            if (!det.mask.data[k] || !(d >= cam.d_min && d <= cam.d_max)) continue;
+            ++points;
+            const Eigen::Vector3f p = frame.T_WC * (cam.ray_C(float(x), float(y)) * d);
+            for (size_t b = 0; b < boxes.size(); ++b) inside[b] += boxes[b].second.contains(p);
+          }
+        size_t best = 0;
+        uint32_t best_box = 0;
+        for (size_t b = 0; b < boxes.size(); ++b)
+          if (inside[b] > best) best = inside[b], best_box = boxes[b].first;
+        if (best_box != 0 && float(best) >= config.min_inside_extent * float(points))
+          contained.emplace_back(float(best) / float(points), int(i), best_box);
+      }
     }
   }
   auto order = [](const auto& a, const auto& b) {
@@ -267,9 +303,13 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
     m.outcome = MatchOutcome::kMatched;
     m.by_containment = true;
     m.object_id = id;
-    const size_t obj_pixels = rendered.visible.at(id).pixels;
-    const float in = c * float(m.pixels);
-    m.iou = in / (float(m.pixels) + float(obj_pixels) - in);
+    // The IoU with the object's render (0 when it shows nothing of it: the 3D rule).
+    auto vis = rendered.visible.find(id);
+    size_t in = 0;
+    for (size_t k = 0; vis != rendered.visible.end() && k < n_pixels; ++k)
+      in += detections[size_t(det)].mask.data[k] && rendered.id.data[k] == id;
+    const size_t obj_pixels = vis == rendered.visible.end() ? 0 : vis->second.pixels;
+    m.iou = in ? float(in) / float(m.pixels + obj_pixels - in) : 0.0f;
   }
   return out;
 }

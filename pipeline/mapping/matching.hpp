@@ -55,6 +55,12 @@ struct MatchingConfig {
   // of its pixels, from starting a third: such copies otherwise multiply, one per frame, as
   // each new one takes pixels from the others. 0 disables it.
   float min_coverage = 0.5f;
+  // And last, in 3D: a detection of which at least `min_inside_extent` of the measured points
+  // lie inside one same-class object's extent (grown by occlusion_tolerance) matches it. This
+  // catches an object seen first from one side and now from another, whose known voxels are
+  // hidden behind the side now measured, so that its render shows little or nothing of it.
+  // 0 disables it.
+  float min_inside_extent = 0.5f;
   Status validate() const;
 };
 
@@ -95,9 +101,12 @@ Status validate_detections(const std::vector<Detection>& detections, const Pinho
 // (detection, object) pairs of equal class with IoU >= threshold are taken greedily by
 // decreasing IoU (ties: lower detection index, then lower object id); then the remaining
 // detections by containment (see MatchingConfig), greedily by decreasing containment.
-std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
-                                     const DepthFrame& frame, const ObjectMaskImage& rendered,
-                                     const std::map<uint32_t, std::string>& object_class,
-                                     const MatchingConfig& config);
+// `object_extent` holds the known objects' extents for the 3D rule (objects missing from it
+// are not considered by that rule).
+std::vector<MatchDecision> associate(
+    const std::vector<Detection>& detections, const DepthFrame& frame,
+    const ObjectMaskImage& rendered, const std::map<uint32_t, std::string>& object_class,
+    const MatchingConfig& config,
+    const std::map<uint32_t, Eigen::AlignedBox3f>& object_extent = {});
 
 }  // namespace semexp::pipeline

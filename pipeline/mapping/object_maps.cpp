@@ -87,8 +87,12 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
   ObjectsUpdate update;
   const ObjectMaskImage rendered = render(cam, frame.T_WC, background_depth);
   std::map<uint32_t, std::string> classes;
-  for (const auto& o : objects_) classes[o->id()] = o->class_name();
-  update.decisions = associate(detections, frame, rendered, classes, matching_config_);
+  std::map<uint32_t, Eigen::AlignedBox3f> extents;
+  for (const auto& o : objects_) {
+    classes[o->id()] = o->class_name();
+    extents[o->id()] = o->extent();
+  }
+  update.decisions = associate(detections, frame, rendered, classes, matching_config_, extents);
 
   // Work list: (object or nullptr for new, detection index or -1).
   struct Job {

@@ -222,7 +222,7 @@ TEST(Matching, PartOfAKnownObjectIsMatchedByCoverage) {
   TwoChairs scene;
   for (const bool coverage : {true, false}) {
     MatchingConfig mc;
-    if (!coverage) mc.min_coverage = 0.0f;
+    if (!coverage) mc.min_coverage = mc.min_inside_extent = 0.0f;  // the 3D rule would match it
     ObjectMaps maps(ObjectMapConfig{}, mc);
     auto r = render(scene.shapes, scene.pose(0));
     ASSERT_TRUE(maps.integrate(r.frame, {detection_of(r, 1, "chair")}, r.frame.depth).is_ok());
@@ -283,6 +283,44 @@ TEST(Matching, DetectionSpanningSplitCopiesIsMatchedByCoverage) {
   // A detection mostly on a chair of another class's render is still new.
   const std::map<uint32_t, std::string> other = {{1, "chair"}, {2, "table"}};
   EXPECT_EQ(associate({det}, frame, rendered, other, MatchingConfig{})[0].outcome,
+            MatchOutcome::kCreated);
+}
+
+// An object whose render shows nothing of it from here (its known side hidden behind the side
+// now measured) is matched by its extent: most of the detection's points lie inside it.
+TEST(Matching, DetectionInsideAKnownExtentIsMatchedIn3D) {
+  const int W = 320, H = 240;
+  DepthFrame frame;
+  frame.camera.width = W;
+  frame.camera.height = H;
+  frame.T_WC = Eigen::Isometry3f::Identity();
+  frame.depth = Image<float>(W, H, 2.0f);
+  ObjectMaskImage rendered;  // nothing visible
+  rendered.id = Image<uint32_t>(W, H, 0);
+  rendered.depth = Image<float>(W, H, 0.0f);
+  Detection det{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
+  for (int y = 80; y < 180; ++y)
+    for (int x = 100; x < 200; ++x) det.mask.at(x, y) = 1;
+  // The detection's points: camera z = 2, x and y within +-0.5 m.
+  const Eigen::AlignedBox3f around(Eigen::Vector3f(-0.6f, -0.6f, 2.05f),
+                                   Eigen::Vector3f(0.6f, 0.6f, 2.4f));  // 5 cm behind: grown
+  const Eigen::AlignedBox3f elsewhere(Eigen::Vector3f(3.0f, 0.0f, 0.0f),
+                                      Eigen::Vector3f(3.5f, 0.5f, 0.5f));
+  const std::map<uint32_t, std::string> classes = {{1, "chair"}, {2, "table"}, {3, "chair"}};
+  const std::map<uint32_t, Eigen::AlignedBox3f> extents = {
+      {1, elsewhere}, {2, around}, {3, around}};
+  MatchingConfig mc;
+  auto d = associate({det}, frame, rendered, classes, mc, extents);
+  EXPECT_EQ(d[0].outcome, MatchOutcome::kMatched);
+  EXPECT_EQ(d[0].object_id, 3u);  // not the table, not the chair elsewhere
+  EXPECT_TRUE(d[0].by_containment);
+  EXPECT_EQ(d[0].iou, 0.0f);
+  mc.min_inside_extent = 0.0f;
+  EXPECT_EQ(associate({det}, frame, rendered, classes, mc, extents)[0].outcome,
+            MatchOutcome::kCreated);
+  mc = MatchingConfig{};
+  mc.occlusion_tolerance = 0.01f;  // the box no longer reaches the points
+  EXPECT_EQ(associate({det}, frame, rendered, classes, mc, extents)[0].outcome,
             MatchOutcome::kCreated);
 }
 
