@@ -44,31 +44,48 @@ uint8_t zigzag8(uint8_t d) {
 }
 uint8_t unzigzag8(uint8_t z) { return uint8_t((z >> 1) ^ uint8_t(-(z & 1))); }
 
+// Kind 3: the first range of a voxel hit for the first time is coded against the range of the
+// previous voxel entry that had one (`pred`, 0 at the start of a delta; neighbours in key order
+// lie side by side), not against "never observed". The code decides which, and the decoder
+// knows the code first.
+uint16_t dist_reference(const Voxel& old, uint16_t code_change, uint16_t pred) {
+  return old.dist == kNoDist && int16_t(code_change) > 0 ? pred : old.dist;
+}
 void serialise_relative(const Voxel& v, const Voxel& old, int16_t min_q, int16_t step,
-                        uint8_t out[8]) {
+                        uint16_t& pred, uint8_t out[8]) {
   uint8_t a[8], b[8];
   serialise(v, min_q, step, a);
   serialise(old, min_q, step, b);
-  const uint16_t code = zigzag16(uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8)));
-  const uint16_t dist = zigzag16(uint16_t(v.dist - old.dist));
+  const uint16_t change = uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8));
+  const uint16_t code = zigzag16(change);
+  const uint16_t dist = zigzag16(uint16_t(v.dist - dist_reference(old, change, pred)));
+  if (v.dist != kNoDist) pred = v.dist;
   out[0] = uint8_t(code);
   out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(dist);
   out[3] = uint8_t(dist >> 8);
-  for (int i = 4; i < 8; ++i) out[i] = zigzag8(uint8_t(a[i] - b[i]));
+  for (int i = 4; i < 7; ++i) out[i] = zigzag8(uint8_t(a[i] - b[i]));
+  // Every updated voxel is observed (kind 3): the meta byte carries the weight change alone, so
+  // a voxel seen for the first time codes like one seen again.
+  out[7] = zigzag8(uint8_t(v.weight() - old.weight()));
 }
-// The inverse, given the old value.
-void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step,
-                  uint8_t out[8]) {
+// The inverse, given the old value; for kind 2 (`kind3` false) the range is relative to the old
+// one and the meta byte is the difference of the whole byte.
+void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step, bool kind3,
+                  uint16_t& pred, uint8_t out[8]) {
   uint8_t b[8];
   serialise(old, min_q, step, b);
-  const uint16_t code = uint16_t((b[0] | b[1] << 8) + unzigzag16(uint16_t(in[0] | in[1] << 8)));
-  const uint16_t dist = uint16_t(old.dist + unzigzag16(uint16_t(in[2] | in[3] << 8)));
+  const uint16_t change = unzigzag16(uint16_t(in[0] | in[1] << 8));
+  const uint16_t code = uint16_t((b[0] | b[1] << 8) + change);
+  const uint16_t ref = kind3 ? dist_reference(old, change, pred) : old.dist;
+  const uint16_t dist = uint16_t(ref + unzigzag16(uint16_t(in[2] | in[3] << 8)));
+  if (dist != kNoDist) pred = dist;
   out[0] = uint8_t(code);
   out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(dist);
   out[3] = uint8_t(dist >> 8);
   for (int i = 4; i < 8; ++i) out[i] = uint8_t(b[i] + unzigzag8(in[i]));
+  if (kind3) out[7] = uint8_t(kObservedBit | ((old.weight() + unzigzag8(in[7])) & 0x7f));
 }
 // Returns false when the log-odds code is outside [min_q, max_q].
 bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
@@ -336,8 +353,9 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
     serialise(v, min_q, lo_step, buf);
     w.add(morton << 10 | sub, buf);
   };
+  uint16_t pred = 0;  // the last range of a voxel entry (serialise_relative)
   auto put_relative = [&](uint64_t morton, unsigned sub, const Voxel& v, const Voxel& old) {
-    serialise_relative(v, old, min_q, lo_step, buf);
+    serialise_relative(v, old, min_q, lo_step, pred, buf);
     w.add(morton << 10 | sub, buf);
   };
   std::array<Voxel, kBlockVoxels> olds;
@@ -725,10 +743,11 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
   Result<DecodedDelta> dec = decode_delta(payload);
   if (!dec) return dec.status();
   const DecodedDelta& d = *dec;
-  if (d.kind != kBackgroundDeltaKind && d.kind != kBackgroundDeltaKindAbsolute)
+  if (d.kind != kBackgroundDeltaKind && d.kind != kBackgroundDeltaKindRelative &&
+      d.kind != kBackgroundDeltaKindAbsolute)
     return error(ErrorCode::kBadInput, "background delta: kind " + std::to_string(d.kind) +
                                            " is not a background map delta (" +
-                                           std::to_string(kBackgroundDeltaKindAbsolute) + " or " +
+                                           std::to_string(kBackgroundDeltaKindAbsolute) + " to " +
                                            std::to_string(kBackgroundDeltaKind) + ")");
   if (d.value_size != 8)
     return error(ErrorCode::kBadInput,
@@ -738,7 +757,9 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
                                            " applied to a map at version " +
                                            std::to_string(m.version) + " (expected " +
                                            std::to_string(m.version + 1) + ")");
-  const bool relative = d.kind == kBackgroundDeltaKind;
+  const bool relative = d.kind != kBackgroundDeltaKindAbsolute;
+  const bool kind3 = d.kind == kBackgroundDeltaKind;
+  uint16_t pred = 0;  // kind 3: the last range of a voxel entry
   // Check everything (and resolve relative entries against the map as it is) before changing
   // the map.
   std::vector<Voxel> values(d.keys.size());
@@ -755,7 +776,7 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       const int vi = int(sub - 512);
       const Eigen::Vector3i bk = block_from_morton(d.keys[i] >> 10);
       const Eigen::Vector3i key = bk * 8 + Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
-      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, abs_bytes);
+      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, kind3, pred, abs_bytes);
       bytes = abs_bytes;
     }
     Voxel& v = values[i];

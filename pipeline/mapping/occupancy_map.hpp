@@ -99,7 +99,9 @@ struct OccupancyMapConfig {
 // relative to the one it had (field by field, modulo the field's width): free space carved a
 // little further every frame then gives the same few bytes for every voxel, which compresses to
 // almost nothing. A delta therefore applies to the map version it was made from, which
-// apply_delta checks. Kind 1 (every entry absolute) is still applied.
+// apply_delta checks. Kind 3 codes a voxel's meta byte as its weight change alone (an updated
+// voxel is always observed); kinds 1 (every entry absolute) and 2 (the meta byte's difference)
+// are still applied.
 struct BackgroundDelta {
   std::vector<uint8_t> payload;
   uint64_t digest = 0;
@@ -108,7 +110,8 @@ struct BackgroundDelta {
 };
 
 constexpr uint32_t kBackgroundDeltaKindAbsolute = 1;
-constexpr uint32_t kBackgroundDeltaKind = 2;
+constexpr uint32_t kBackgroundDeltaKindRelative = 2;
+constexpr uint32_t kBackgroundDeltaKind = 3;
 
 // A stored cell of the map: a voxel (level 0) or a coarse block (level 3, size 8 r).
 struct Leaf {

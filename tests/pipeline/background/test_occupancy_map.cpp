@@ -6,6 +6,7 @@
 #include <map>
 
 #include "pipeline/mapping/map_delta.hpp"
+#include "pipeline/mapping/occupancy_internal.hpp"
 #include "tests/pipeline/background/reference_map.hpp"
 #include "tests/pipeline/background/scenes.hpp"
 
@@ -333,6 +334,28 @@ TEST(OccupancyMap, SameInputsSameDeltaBytesAndReplayRebuildsTheMap) {
   bad.resize(bad.size() / 2);
   EXPECT_FALSE(OccupancyMap(cfg).apply_delta(bad).is_ok());
   EXPECT_EQ(replay.version(), a.version());
+}
+
+// Logs written before kind 3 hold kind 2 deltas: the same first hit of one voxel (log-odds
+// 0.85, range 2.50 m, no colour) in both codings gives the same map.
+TEST(OccupancyMap, OlderDeltaKindsStillApply) {
+  const uint64_t key = occupancy_detail::block_morton(0, 0, 0) << 10 | 512;  // voxel (0, 0, 0)
+  // code +17 steps (zigzag 34); range: kind 2 against "never" (250 - 65535 = 251 mod 2^16,
+  // zigzag 502), kind 3 against the previous range (none: 0, zigzag 500); meta: kind 2 the
+  // byte's change 0x80 (zigzag 255), kind 3 the weight change 0.
+  const uint8_t kind2[8] = {34, 0, 0xF6, 0x01, 0, 0, 0, 255};
+  const uint8_t kind3[8] = {34, 0, 0xF4, 0x01, 0, 0, 0, 0};
+  const Eigen::Vector3f p(0.02f, 0.02f, 0.02f);
+  for (const auto& [kind, value] :
+       {std::pair{kBackgroundDeltaKindRelative, kind2}, std::pair{kBackgroundDeltaKind, kind3}}) {
+    DeltaWriter w(kind, 1, 8, 10);
+    w.add(key, value);
+    OccupancyMap map{OccupancyMapConfig{}};
+    ASSERT_TRUE(map.apply_delta(w.finish()).is_ok()) << "kind " << kind;
+    EXPECT_TRUE(map.observed(p)) << "kind " << kind;
+    EXPECT_NEAR(map.log_odds(p), 0.85f, 1e-6f) << "kind " << kind;
+    EXPECT_NEAR(map.min_observed_distance(p), 2.5f, 1e-6f) << "kind " << kind;
+  }
 }
 
 TEST(OccupancyMap, ClampedValuesReobservedGiveEmptyDeltas) {
