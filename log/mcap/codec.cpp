@@ -560,6 +560,13 @@ struct Step {
   bool input_used_up = false;
 };
 
+Status size_mismatch(const Location& loc, uint64_t pos, size_t produced, size_t want) {
+  return bad(loc, pos,
+             "chunk decompresses to " + std::to_string(produced) + " bytes but declares " +
+                 std::to_string(want),
+             ErrorCode::kCorrupt);
+}
+
 // Runs `step` until the chunk is decompressed, growing `out` (never past `want`), and checks
 // that the data produces exactly `want` bytes and ends at the end of a frame. The same checks for
 // every codec.
@@ -599,12 +606,7 @@ Status drain(StepFn&& step, const char* codec, size_t want, ByteBuffer* out, con
                  ErrorCode::kCorrupt);
     }
   }
-  if (produced != want) {
-    return bad(loc, pos,
-               "chunk decompresses to " + std::to_string(produced) + " bytes but declares " +
-                   std::to_string(want),
-               ErrorCode::kCorrupt);
-  }
+  if (produced != want) return size_mismatch(loc, pos, produced, want);
   out->resize(produced);
   return {};
 }
@@ -650,12 +652,7 @@ Status decompress(std::string_view compression, std::span<const uint8_t> in,
                        : std::string("zstd: ") + ZSTD_getErrorName(r),
                    ErrorCode::kCorrupt);
       }
-      if (r != want) {
-        return bad(loc, pos,
-                   "chunk decompresses to " + std::to_string(r) + " bytes but declares " +
-                       std::to_string(want),
-                   ErrorCode::kCorrupt);
-      }
+      if (r != want) return size_mismatch(loc, pos, r, want);
       return {};
     }
     ZSTD_inBuffer ib{in.data(), in.size(), 0};

@@ -163,6 +163,17 @@ TEST_P(AnalyticRoom, WallsFreeInsideUnknownBehindExactRange) {
 
 INSTANTIATE_TEST_SUITE_P(FreeSpaceDistance, AnalyticRoom, ::testing::Bool());
 
+// Calls f(index, centre) for every cell of the reference grid, whose first key is k0.
+template <typename F>
+void for_each_cell(const DenseGrid& ref, const Eigen::Vector3i& k0, F&& f) {
+  for (int z = 0; z < ref.n.z(); ++z)
+    for (int y = 0; y < ref.n.y(); ++y)
+      for (int x = 0; x < ref.n.x(); ++x) {
+        const Eigen::Vector3i k = k0 + Eigen::Vector3i(x, y, z);
+        f(ref.index(k), ref.centre(k));
+      }
+}
+
 // The fast map against the dense projective reference: the same sensor model without the
 // hierarchy, so states and log-odds must agree everywhere (up to float rounding at the band's
 // edges), and ranges exactly on voxels the map holds fine.
@@ -189,17 +200,12 @@ TEST(OccupancyMap, AgreesWithDenseProjectiveReference) {
       testing::integrate_projective(ref, frame, cfg);
     }
     size_t total = 0, state_mismatch = 0, lo_mismatch = 0, observed = 0;
-    for (int z = 0; z < ref.n.z(); ++z)
-      for (int y = 0; y < ref.n.y(); ++y)
-        for (int x = 0; x < ref.n.x(); ++x) {
-          const Eigen::Vector3i k = k0 + Eigen::Vector3i(x, y, z);
-          const size_t i = ref.index(k);
-          const Eigen::Vector3f p = ref.centre(k);
-          ++total;
-          observed += ref.seen[i];
-          state_mismatch += map.occupancy(p) != ref.state(i, cfg);
-          lo_mismatch += std::abs(map.log_odds(p) - ref.lo[i]) > 1e-4f;
-        }
+    for_each_cell(ref, k0, [&](size_t i, const Eigen::Vector3f& p) {
+      ++total;
+      observed += ref.seen[i];
+      state_mismatch += map.occupancy(p) != ref.state(i, cfg);
+      lo_mismatch += std::abs(map.log_odds(p) - ref.lo[i]) > 1e-4f;
+    });
     EXPECT_GT(observed, total / 6);
     EXPECT_LE(state_mismatch, total / 10000) << "seed " << seed;
     EXPECT_LE(lo_mismatch, total / 10000) << "seed " << seed;
@@ -246,18 +252,13 @@ TEST(OccupancyMap, CoarsenedFreeBlocksAreNeverMoreFreeThanMeasured) {
       testing::integrate_projective(ref, frame, cfg);
     }
     size_t total = 0, state_mismatch = 0, more_free = 0, raised = 0;
-    for (int z = 0; z < ref.n.z(); ++z)
-      for (int y = 0; y < ref.n.y(); ++y)
-        for (int x = 0; x < ref.n.x(); ++x) {
-          const Eigen::Vector3i k = k0 + Eigen::Vector3i(x, y, z);
-          const size_t i = ref.index(k);
-          const Eigen::Vector3f p = ref.centre(k);
-          ++total;
-          state_mismatch += map.occupancy(p) != ref.state(i, cfg);
-          // Rounding at the band's edges (see above) allows a few the other way.
-          more_free += map.log_odds(p) < ref.lo[i] - 1e-4f;
-          raised += map.log_odds(p) > ref.lo[i] + 1e-4f;
-        }
+    for_each_cell(ref, k0, [&](size_t i, const Eigen::Vector3f& p) {
+      ++total;
+      state_mismatch += map.occupancy(p) != ref.state(i, cfg);
+      // Rounding at the band's edges (see above) allows a few the other way.
+      more_free += map.log_odds(p) < ref.lo[i] - 1e-4f;
+      raised += map.log_odds(p) > ref.lo[i] + 1e-4f;
+    });
     EXPECT_LE(more_free, total / 10000) << "seed " << seed;
     EXPECT_LE(state_mismatch, total / 100) << "seed " << seed;
     EXPECT_GT(raised, 0u) << "seed " << seed << ": nothing was coarsened";
