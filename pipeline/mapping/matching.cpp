@@ -43,6 +43,8 @@ const char* to_string(MatchOutcome o) {
       return "discarded_small";
     case MatchOutcome::kDiscardedDepth:
       return "discarded_depth";
+    case MatchOutcome::kDiscardedCovered:
+      return "discarded_covered";
   }
   return "?";
 }
@@ -188,6 +190,7 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
   std::vector<MatchDecision> out(detections.size());
   // (iou, detection, object) candidates.
   std::vector<std::tuple<float, int, uint32_t>> candidates, contained;
+  std::vector<bool> covered(detections.size(), false);  // passes the coverage rule
   for (size_t i = 0; i < detections.size(); ++i) {
     MatchDecision& m = out[i];
     m.detection = int(i);
@@ -244,8 +247,17 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
         total_cover += in;
         if (in > best_cover) best_cover = in, cover_id = id;
       }
-      if (cover_id != 0 && float(total_cover) >= config.min_coverage * float(count))
+      if (cover_id != 0 && float(total_cover) >= config.min_coverage * float(count)) {
+        covered[i] = true;
         contained.emplace_back(float(best_cover) / float(count), int(i), cover_id);
+        for (const auto& [id, in] : inter) {
+          auto cls = object_class.find(id);
+          if (id == cover_id || cls == object_class.end() || cls->second != det.class_name ||
+              float(in) < config.min_containment_share * float(count))
+            continue;
+          contained.emplace_back(float(in) / float(count), int(i), id);
+        }
+      }
     }
     if (contained.size() == n_fallback && config.min_inside_extent > 0.0f) {
       // The 3D rule: the detection's measured points (every other pixel in each direction)
@@ -311,6 +323,9 @@ std::vector<MatchDecision> associate(const std::vector<Detection>& detections,
     const size_t obj_pixels = vis == rendered.visible.end() ? 0 : vis->second.pixels;
     m.iou = in ? float(in) / float(m.pixels + obj_pixels - in) : 0.0f;
   }
+  for (size_t i = 0; i < out.size(); ++i)
+    if (out[i].outcome == MatchOutcome::kCreated && covered[i])
+      out[i].outcome = MatchOutcome::kDiscardedCovered;
   return out;
 }
 

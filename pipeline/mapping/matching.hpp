@@ -50,7 +50,9 @@ struct MatchingConfig {
   // Beyond the paper, too: failing that, a detection of which at least `min_coverage` lies on
   // same-class objects' rendered pixels matches the one it overlaps most (an object's render
   // grows as the union of the masks it was built from, so one new mask can have a low IoU with
-  // it while lying wholly on it). Counting all same-class objects, not the largest alone,
+  // it while lying wholly on it). Each same-class object under at least min_containment_share
+  // of the detection is a candidate, best first, in case another detection takes the best.
+  // Counting all same-class objects, not the largest alone,
   // keeps a detection that spans two overlapping copies of one object, each with under half
   // of its pixels, from starting a third: such copies otherwise multiply, one per frame, as
   // each new one takes pixels from the others. 0 disables it.
@@ -80,7 +82,10 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
                                     const Image<float>& background_depth,
                                     const MatchingConfig& config);
 
-enum class MatchOutcome { kMatched, kCreated, kDiscardedSmall, kDiscardedDepth };
+// kDiscardedCovered: a detection that the coverage rule would match, but whose objects other
+// detections took. It lies on known objects, so it is not a new one; creating it made a copy
+// per frame (the copy hidden behind the object it duplicates, at equal depth, never matched).
+enum class MatchOutcome { kMatched, kCreated, kDiscardedSmall, kDiscardedDepth, kDiscardedCovered };
 const char* to_string(MatchOutcome o);
 
 // What happened to one detection. object_id is 0 for discarded detections (and for created

@@ -109,6 +109,8 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
       ++update.discarded_small;
     } else if (m.outcome == MatchOutcome::kDiscardedDepth) {
       ++update.discarded_depth;
+    } else if (m.outcome == MatchOutcome::kDiscardedCovered) {
+      ++update.discarded_covered;
     }
   }
   for (const auto& j : jobs) {

@@ -24,7 +24,7 @@ struct ObjectsUpdate {
   std::vector<MatchDecision> decisions;      // one per detection, in detection order
   std::vector<uint32_t> undetected_visible;  // known objects integrated without foreground
   ObjectsDelta delta;
-  size_t discarded_small = 0, discarded_depth = 0, matched = 0, created = 0;
+  size_t discarded_small = 0, discarded_depth = 0, discarded_covered = 0, matched = 0, created = 0;
   size_t changed_voxels = 0;
 };
 

@@ -286,6 +286,46 @@ TEST(Matching, DetectionSpanningSplitCopiesIsMatchedByCoverage) {
             MatchOutcome::kCreated);
 }
 
+// A detection lying mostly on an object that another detection takes (by IoU) goes to the
+// next object it lies on; with none, it is discarded, not made a new object: the copy would
+// lie behind the object at equal depth, never show in the render, and be made again every frame.
+TEST(Matching, DetectionOnATakenObjectGoesToTheNextOrIsDiscarded) {
+  const int W = 320, H = 240;
+  DepthFrame frame;
+  frame.camera.width = W;
+  frame.camera.height = H;
+  frame.depth = Image<float>(W, H, 2.0f);
+  ObjectMaskImage rendered;
+  rendered.id = Image<uint32_t>(W, H, 0);
+  rendered.depth = Image<float>(W, H, 0.0f);
+  for (int y = 60; y < 200; ++y)
+    for (int x = 40; x < 280; ++x) {
+      const uint32_t id = x < 200 ? 1 : 2;
+      rendered.id.at(x, y) = id;
+      rendered.depth.at(x, y) = 2.0f;
+      ++rendered.visible[id].pixels;
+    }
+  auto box = [&](int x0, int x1, int y0, int y1) {
+    Detection d{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) d.mask.at(x, y) = 1;
+    return d;
+  };
+  // A: IoU 0.64 with object 1. B: 62.5 % on object 1, 37.5 % on object 2, IoU under 0.2 with
+  // either, neither render mostly inside it.
+  const std::vector<Detection> dets = {box(60, 180, 70, 190), box(150, 230, 80, 180)};
+  auto d = associate(dets, frame, rendered, {{1, "chair"}, {2, "chair"}}, MatchingConfig{});
+  EXPECT_EQ(d[0].outcome, MatchOutcome::kMatched);
+  EXPECT_EQ(d[0].object_id, 1u);
+  EXPECT_FALSE(d[0].by_containment);
+  EXPECT_EQ(d[1].outcome, MatchOutcome::kMatched);
+  EXPECT_EQ(d[1].object_id, 2u);
+  d = associate(dets, frame, rendered, {{1, "chair"}, {2, "table"}}, MatchingConfig{});
+  EXPECT_EQ(d[0].object_id, 1u);
+  EXPECT_EQ(d[1].outcome, MatchOutcome::kDiscardedCovered);
+  EXPECT_STREQ(to_string(d[1].outcome), "discarded_covered");
+}
+
 // An object whose render shows nothing of it from here (its known side hidden behind the side
 // now measured) is matched by its extent: most of the detection's points lie inside it.
 TEST(Matching, DetectionInsideAKnownExtentIsMatchedIn3D) {
