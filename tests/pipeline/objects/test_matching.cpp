@@ -238,33 +238,51 @@ TEST(Matching, PartOfAKnownObjectIsMatchedByCoverage) {
   }
 }
 
+// A flat view for associate() on its own: depth 2 m everywhere (identity pose), and a render
+// whose pixel (x, y) shows object id_at(x, y) (0: none) on rows [60, 200), columns [40, 280).
+struct FlatView {
+  static constexpr int W = 320, H = 240;
+  DepthFrame frame;
+  ObjectMaskImage rendered;
+  template <typename F>
+  explicit FlatView(F&& id_at) {
+    frame.camera.width = W;
+    frame.camera.height = H;
+    frame.T_WC = Eigen::Isometry3f::Identity();
+    frame.depth = Image<float>(W, H, 2.0f);
+    rendered.id = Image<uint32_t>(W, H, 0);
+    rendered.depth = Image<float>(W, H, 0.0f);
+    for (int y = 60; y < 200; ++y)
+      for (int x = 40; x < 280; ++x) {
+        const uint32_t id = id_at(x, y);
+        if (!id) continue;
+        rendered.id.at(x, y) = id;
+        rendered.depth.at(x, y) = 2.0f;
+        ++rendered.visible[id].pixels;
+      }
+  }
+};
+// A chair detection covering pixels [x0, x1) x [y0, y1).
+Detection box_detection(int x0, int x1, int y0, int y1) {
+  Detection d{"chair", 0.9f, Image<uint8_t>(FlatView::W, FlatView::H, 0)};
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x) d.mask.at(x, y) = 1;
+  return d;
+}
+
 // Two overlapping copies of one chair (a duplicate made earlier) split its render between
 // them: a detection with 35 % of its pixels on each, whose renders both reach far outside it,
 // passes neither IoU, containment nor coverage by one object. Coverage counts both: it matches
 // the one it overlaps most instead of starting a third copy.
 TEST(Matching, DetectionSpanningSplitCopiesIsMatchedByCoverage) {
-  const int W = 320, H = 240;
-  DepthFrame frame;
-  frame.camera.width = W;
-  frame.camera.height = H;
-  frame.depth = Image<float>(W, H, 2.0f);
-  ObjectMaskImage rendered;
-  rendered.id = Image<uint32_t>(W, H, 0);
-  rendered.depth = Image<float>(W, H, 0.0f);
-  Detection det{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
   // Detection: x in [100, 200), y in [80, 180). Object 1 owns x in [40, 135), object 2 x in
   // [135, 170) and [200, 280) on rows [60, 200): 35 % of the detection each, 30 % on neither.
-  for (int y = 80; y < 180; ++y)
-    for (int x = 100; x < 200; ++x) det.mask.at(x, y) = 1;
-  for (int y = 60; y < 200; ++y)
-    for (int x = 40; x < 280; ++x) {
-      const uint32_t id = x < 135 ? 1 : (x < 170 || x >= 200) ? 2 : 0;
-      if (!id) continue;
-      rendered.id.at(x, y) = id;
-      rendered.depth.at(x, y) = 2.0f;
-      ObjectMaskImage::Stats& st = rendered.visible[id];
-      ++st.pixels;
-    }
+  const FlatView view([](int x, int) -> uint32_t {
+    return x < 135 ? 1 : (x < 170 || x >= 200) ? 2 : 0;
+  });
+  const DepthFrame& frame = view.frame;
+  const ObjectMaskImage& rendered = view.rendered;
+  const Detection det = box_detection(100, 200, 80, 180);
   const std::map<uint32_t, std::string> classes = {{1, "chair"}, {2, "chair"}};
   for (const bool coverage : {true, false}) {
     MatchingConfig mc;
@@ -290,27 +308,10 @@ TEST(Matching, DetectionSpanningSplitCopiesIsMatchedByCoverage) {
 // next object it lies on; with none, it is discarded, not made a new object: the copy would
 // lie behind the object at equal depth, never show in the render, and be made again every frame.
 TEST(Matching, DetectionOnATakenObjectGoesToTheNextOrIsDiscarded) {
-  const int W = 320, H = 240;
-  DepthFrame frame;
-  frame.camera.width = W;
-  frame.camera.height = H;
-  frame.depth = Image<float>(W, H, 2.0f);
-  ObjectMaskImage rendered;
-  rendered.id = Image<uint32_t>(W, H, 0);
-  rendered.depth = Image<float>(W, H, 0.0f);
-  for (int y = 60; y < 200; ++y)
-    for (int x = 40; x < 280; ++x) {
-      const uint32_t id = x < 200 ? 1 : 2;
-      rendered.id.at(x, y) = id;
-      rendered.depth.at(x, y) = 2.0f;
-      ++rendered.visible[id].pixels;
-    }
-  auto box = [&](int x0, int x1, int y0, int y1) {
-    Detection d{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
-    for (int y = y0; y < y1; ++y)
-      for (int x = x0; x < x1; ++x) d.mask.at(x, y) = 1;
-    return d;
-  };
+  const FlatView view([](int x, int) -> uint32_t { return x < 200 ? 1 : 2; });
+  const DepthFrame& frame = view.frame;
+  const ObjectMaskImage& rendered = view.rendered;
+  auto box = box_detection;
   // A: IoU 0.64 with object 1. B: 62.5 % on object 1, 37.5 % on object 2, IoU under 0.2 with
   // either, neither render mostly inside it.
   const std::vector<Detection> dets = {box(60, 180, 70, 190), box(150, 230, 80, 180)};
@@ -329,18 +330,10 @@ TEST(Matching, DetectionOnATakenObjectGoesToTheNextOrIsDiscarded) {
 // An object whose render shows nothing of it from here (its known side hidden behind the side
 // now measured) is matched by its extent: most of the detection's points lie inside it.
 TEST(Matching, DetectionInsideAKnownExtentIsMatchedIn3D) {
-  const int W = 320, H = 240;
-  DepthFrame frame;
-  frame.camera.width = W;
-  frame.camera.height = H;
-  frame.T_WC = Eigen::Isometry3f::Identity();
-  frame.depth = Image<float>(W, H, 2.0f);
-  ObjectMaskImage rendered;  // nothing visible
-  rendered.id = Image<uint32_t>(W, H, 0);
-  rendered.depth = Image<float>(W, H, 0.0f);
-  Detection det{"chair", 0.9f, Image<uint8_t>(W, H, 0)};
-  for (int y = 80; y < 180; ++y)
-    for (int x = 100; x < 200; ++x) det.mask.at(x, y) = 1;
+  const FlatView view([](int, int) -> uint32_t { return 0; });  // nothing visible
+  const DepthFrame& frame = view.frame;
+  const ObjectMaskImage& rendered = view.rendered;
+  const Detection det = box_detection(100, 200, 80, 180);
   // The detection's points: camera z = 2, x and y within +-0.5 m.
   const Eigen::AlignedBox3f around(Eigen::Vector3f(-0.6f, -0.6f, 2.05f),
                                    Eigen::Vector3f(0.6f, 0.6f, 2.4f));  // 5 cm behind: grown
