@@ -41,8 +41,10 @@ Result<std::shared_ptr<const FileBytes>> FileBytes::map(const std::string& path)
     ::madvise(m, f->size_, MADV_SEQUENTIAL);
     f->map_ = m;
     f->data_ = static_cast<const uint8_t*>(m);
+    f->fd_ = fd;
+  } else {
+    ::close(fd);
   }
-  ::close(fd);
   return std::shared_ptr<const FileBytes>(std::move(f));
 }
 
@@ -57,6 +59,23 @@ std::shared_ptr<const FileBytes> FileBytes::own(std::vector<uint8_t> bytes, std:
 
 FileBytes::~FileBytes() {
   if (map_) ::munmap(map_, size_);
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::span<const uint8_t> FileBytes::read(uint64_t offset, uint64_t length,
+                                         ByteBuffer* scratch) const {
+  const std::span<const uint8_t> mapped = bytes().subspan(offset, length);
+  if (fd_ < 0) return mapped;
+  scratch->resize(mapped.size());
+  size_t done = 0;
+  while (done < mapped.size()) {
+    const ssize_t r = ::pread(fd_, scratch->data() + done, mapped.size() - done,
+                              static_cast<off_t>(offset + done));
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return mapped;
+    done += static_cast<size_t>(r);
+  }
+  return {scratch->data(), mapped.size()};
 }
 
 // ---- RecordReader ----
@@ -524,6 +543,7 @@ Status Reader::read_messages(const ReadOptions& options,
   };
   std::vector<Loaded> bufs;
   std::vector<uint32_t> free_bufs;
+  ByteBuffer chunk_record;  // the compressed chunk being loaded (FileBytes::read)
 
   auto load = [&](const ChunkIndex& ci) -> Status {
     const uint64_t at = ci.chunk_start_offset;
@@ -537,7 +557,7 @@ Status Reader::read_messages(const ReadOptions& options,
                  "chunk record length " + std::to_string(len) + " exceeds the " +
                      std::to_string(b.size() - at - 9) + " bytes left");
     }
-    auto v = detail::parse_record(0x06, b.subspan(at + 9, len), top, at + 9);
+    auto v = detail::parse_record(0x06, file_->read(at + 9, len, &chunk_record), top, at + 9);
     if (!v) return v.status();
     const auto& ch = std::get<Chunk>(*v);
     uint32_t slot;

@@ -36,6 +36,12 @@ class FileBytes {
   FileBytes(const FileBytes&) = delete;
   FileBytes& operator=(const FileBytes&) = delete;
   std::span<const uint8_t> bytes() const { return {data_, size_}; }
+  // Bytes [offset, offset + length) (inside bytes()), for a record read once and dropped, such as
+  // a chunk about to be decompressed: a mapped file copies them into `scratch` with pread, since
+  // mapping fresh pages costs more than the copy (on this project's 2-core VM, reading a 100 MB
+  // zstd log cold took 150 ms through the map and 100 ms this way). Owned bytes, or a failed
+  // read, give the span of bytes() itself.
+  std::span<const uint8_t> read(uint64_t offset, uint64_t length, ByteBuffer* scratch) const;
   const std::string& name() const { return name_; }  // the path's file name, for messages
 
  private:
@@ -44,6 +50,7 @@ class FileBytes {
   const uint8_t* data_ = nullptr;
   size_t size_ = 0;
   void* map_ = nullptr;
+  int fd_ = -1;  // kept open with the map, for read()
   std::vector<uint8_t> owned_;
 };
 
