@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 #include <string>
 
@@ -15,6 +16,9 @@ namespace semexp::pipeline {
 using namespace occupancy_detail;
 
 namespace {
+
+typedef float V4f __attribute__((vector_size(16)));
+typedef int32_t V4i __attribute__((vector_size(16)));
 
 int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
 
@@ -134,22 +138,21 @@ struct Pyramid {
       h.push_back(nh);
     }
   }
-  // Bounds over pixels [x0, x1] x [y0, y1] (inclusive, inside the image), conservative.
+  // Bounds over pixels [x0, x1] x [y0, y1] (inclusive, inside the image), conservative: the
+  // tiles of the first level where the rectangle spans at most 4 x 4 of them.
   void query(int x0, int x1, int y0, int y1, float& out_lo, float& out_hi) const {
     int L = 0;
-    while (((x1 >> L) - (x0 >> L)) > 1 || ((y1 >> L) - (y0 >> L)) > 1) ++L;
+    while (((x1 >> L) - (x0 >> L)) > 3 || ((y1 >> L) - (y0 >> L)) > 3) ++L;
     const int ww = w[L];
-    const int ax = x0 >> L, bx = x1 >> L, ay = y0 >> L, by = y1 >> L;
-    float l = lo[L][size_t(ay) * ww + ax], hh = hi[L][size_t(ay) * ww + ax];
-    auto take = [&](int x, int y) {
-      l = std::min(l, lo[L][size_t(y) * ww + x]);
-      hh = std::max(hh, hi[L][size_t(y) * ww + x]);
-    };
-    if (bx != ax) take(bx, ay);
-    if (by != ay) {
-      take(ax, by);
-      if (bx != ax) take(bx, by);
-    }
+    const std::vector<float>& lo_l = lo[L];
+    const std::vector<float>& hi_l = hi[L];
+    float l = lo_l[size_t(y0 >> L) * ww + size_t(x0 >> L)],
+          hh = hi_l[size_t(y0 >> L) * ww + size_t(x0 >> L)];
+    for (int y = y0 >> L; y <= (y1 >> L); ++y)
+      for (int x = x0 >> L; x <= (x1 >> L); ++x) {
+        l = std::min(l, lo_l[size_t(y) * ww + x]);
+        hh = std::max(hh, hi_l[size_t(y) * ww + x]);
+      }
     out_lo = l;
     out_hi = hh;
   }
@@ -561,47 +564,73 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     int32_t pix;
   };
   std::array<Decision, kBlockVoxels> dec;
+  alignas(32) std::array<int32_t, kBlockVoxels> pixel;
+  alignas(32) std::array<float, kBlockVoxels> depth_z;
   const float near_camera2 = 4.0f * m.block_size * m.block_size;
   auto fine_block = [&](const Eigen::Vector3i& bk) {
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
     const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    // Pass 1, four voxels at a time (GCC vector extensions: SSE2 on x86-64, exact IEEE single
+    // precision like the scalar code): each voxel's pixel, or -1 behind the camera or outside
+    // the image.
     bool cut = false, hit = false, any = false;
-    for (int z = 0; z < 8; ++z)
-      for (int y = 0; y < 8; ++y) {
-        Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y);
-        for (int x = 0; x < 8; ++x, p += step_x) {
-          Decision& d = dec[size_t(voxel_index(x, y, z))];
-          d.delta = 0;
-          const float pz = p.z();
-          if (pz <= 1e-4f) continue;
-          const float iz = 1.0f / pz;
-          const float u = fx * p.x() * iz + cx, v = fy * p.y() * iz + cy;
-          if (!(u > -0.5f && u < float(W) - 0.5f && v > -0.5f && v < float(H) - 0.5f)) {
-            cut = true;
-            continue;
-          }
-          const size_t pix = size_t(int(v + 0.5f)) * size_t(W) + size_t(int(u + 0.5f));
-          if (pz < near[pix]) {
-            d.delta = m.miss_q;
-          } else if (pz <= far[pix]) {
-            d.delta = m.hit_q;
-            hit = true;
-          } else {
-            continue;
-          }
-          if (m.bounded) {
-            const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-            if (!m.bounds.contains(pw)) {
-              d.delta = 0;
-              continue;
-            }
-          }
-          any = true;
-          d.pix = int32_t(pix);
-          d.dist =
-              (d.delta > 0 || m.config.free_space_distance) ? quantise_dist(p.norm()) : kNoDist;
+    {
+      const V4f u_max = V4f{} + (float(W) - 0.5f), v_max = V4f{} + (float(H) - 0.5f);
+      const V4f k_lo = {0.0f, 1.0f, 2.0f, 3.0f}, k_hi = k_lo + 4.0f;
+      V4i cut_any = {};
+      for (int zy = 0; zy < 64; ++zy) {
+        const Eigen::Vector3f row = p0_C + step_z * float(zy >> 3) + step_y * float(zy & 7);
+        for (int half = 0; half < 2; ++half) {
+          const V4f k = half ? k_hi : k_lo;
+          const V4f px = row.x() + step_x.x() * k;
+          const V4f py = row.y() + step_x.y() * k;
+          const V4f pz = row.z() + step_x.z() * k;
+          const V4i front = pz > 1e-4f;
+          const V4f iz = 1.0f / (front ? pz : V4f{} + 1.0f);
+          const V4f u = fx * px * iz + cx, v = fy * py * iz + cy;
+          const V4i in = (u > -0.5f) & (u < u_max) & (v > -0.5f) & (v < v_max);
+          const V4i ix = __builtin_convertvector(u + 0.5f, V4i);
+          const V4i iy = __builtin_convertvector(v + 0.5f, V4i);
+          const V4i pix = (front & in) ? iy * W + ix : V4i{} - 1;
+          cut_any |= front & ~in;
+          std::memcpy(pixel.data() + 8 * zy + 4 * half, &pix, sizeof pix);
+          std::memcpy(depth_z.data() + 8 * zy + 4 * half, &pz, sizeof pz);
         }
       }
+      cut = (cut_any[0] | cut_any[1] | cut_any[2] | cut_any[3]) != 0;
+    }
+    // Pass 2: the update of each voxel that projects into the image.
+    for (int idx = 0; idx < kBlockVoxels; ++idx) {
+      Decision& d = dec[size_t(idx)];
+      d.delta = 0;
+      const int32_t pix = pixel[size_t(idx)];
+      if (pix < 0) continue;
+      const float pz = depth_z[size_t(idx)];
+      if (pz < near[size_t(pix)]) {
+        d.delta = m.miss_q;
+      } else if (pz <= far[size_t(pix)]) {
+        d.delta = m.hit_q;
+        hit = true;
+      } else {
+        continue;
+      }
+      const int x = idx & 7, y = (idx >> 3) & 7, z = idx >> 6;
+      if (m.bounded) {
+        const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
+        if (!m.bounds.contains(pw)) {
+          d.delta = 0;
+          continue;
+        }
+      }
+      any = true;
+      d.pix = pix;
+      if (d.delta > 0 || m.config.free_space_distance) {
+        const Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y) + step_x * float(x);
+        d.dist = quantise_dist(p.norm());
+      } else {
+        d.dist = kNoDist;
+      }
+    }
     if (!any) return;
     if (cut && !hit && m.config.defer_border_blocks) {
       const Eigen::Vector3f centre = p0_W + Eigen::Vector3f::Constant(3.5f * res);
@@ -632,11 +661,13 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
     if (b.slab < 0) {
       const Voxel old = b.coarse;
-      const Eigen::Vector3f centre =
-          (bk.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * m.block_size;
-      m.apply_update(b.coarse, m.miss_q,
-                     m.config.free_space_distance ? quantise_dist((centre - t_WC).norm()) : kNoDist,
-                     nullptr);
+      // The block's range is that of its voxel centre nearest the camera: never above any of
+      // its voxels' own.
+      const Eigen::Vector3f nearest =
+          t_WC.cwiseMax(p0_W).cwiseMin(p0_W + Eigen::Vector3f::Constant(7.0f * res));
+      m.apply_update(
+          b.coarse, m.miss_q,
+          m.config.free_space_distance ? quantise_dist((nearest - t_WC).norm()) : kNoDist, nullptr);
       m.finish_coarse_edit(bi, old);
       return;
     }
