@@ -143,8 +143,12 @@ TEST_P(AnalyticRoom, WallsFreeInsideUnknownBehindExactRange) {
         } else if (in_view > 0 && margin_in >= r - 1e-4f) {
           EXPECT_EQ(map.occupancy(p), Occupancy::kFree) << k.transpose();
           if (cfg.free_space_distance) {
-            // Coarse free blocks hold the range of their centre: within half a block diagonal.
-            EXPECT_NEAR(map.min_observed_distance(p), expected_range, 0.28f) << k.transpose();
+            // A coarse free block holds the range of its voxel nearest the camera: never above
+            // a voxel's own, at most the diagonal of its voxel centres (7 voxels) below it.
+            const float diagonal = 7.0f * r * std::sqrt(3.0f);
+            EXPECT_LE(map.min_observed_distance(p), expected_range + 0.0051f) << k.transpose();
+            EXPECT_GE(map.min_observed_distance(p), expected_range - diagonal - 0.0051f)
+                << k.transpose();
           } else {
             EXPECT_TRUE(std::isinf(map.min_observed_distance(p))) << k.transpose();
           }
