@@ -187,8 +187,7 @@ void OccupancyMap::Impl::expand(Block& b) {
     b.slab = free_slabs.back();
     free_slabs.pop_back();
   } else {
-    b.slab = int32_t(pool.size() / kBlockVoxels);
-    pool.resize(pool.size() + kBlockVoxels);
+    b.slab = pool.add();
   }
   std::fill_n(fine(b), kBlockVoxels, b.coarse);
 }

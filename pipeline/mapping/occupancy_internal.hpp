@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "pipeline/mapping/frontiers.hpp"
@@ -162,6 +163,38 @@ struct DeltaGroup {
   uint32_t begin, end;
 };
 
+// The fine voxels of refined blocks, 512 per slab, in segments of 512 slabs (2 MiB) that never
+// move: growing copies nothing and a slab's pointer stays valid while others are added. Segments
+// ask for transparent huge pages, since faulting a growing map in 4 KiB pages at a time was a
+// visible share of integration.
+class SlabPool {
+ public:
+  static constexpr int32_t kSlabsPerSegment = 512;
+  SlabPool() = default;
+  SlabPool(const SlabPool&) = delete;
+  SlabPool& operator=(const SlabPool&) = delete;
+  SlabPool(SlabPool&&) noexcept = default;
+  SlabPool& operator=(SlabPool&&) noexcept = default;
+
+  int32_t size() const { return size_; }  // slabs
+  // A new slab, its voxels unset.
+  int32_t add();
+  Voxel* at(int32_t slab) {
+    return segments_[size_t(slab / kSlabsPerSegment)].get() + size_t(slab % kSlabsPerSegment) * 512;
+  }
+  const Voxel* at(int32_t slab) const {
+    return segments_[size_t(slab / kSlabsPerSegment)].get() + size_t(slab % kSlabsPerSegment) * 512;
+  }
+  size_t bytes() const { return segments_.size() * size_t(kSlabsPerSegment) * 512 * sizeof(Voxel); }
+
+ private:
+  struct Release {
+    void operator()(Voxel* p) const;
+  };
+  std::vector<std::unique_ptr<Voxel, Release>> segments_;
+  int32_t size_ = 0;
+};
+
 inline int voxel_index(int x, int y, int z) { return x + 8 * y + 64 * z; }
 
 // The voxels of delta cell `sub` (>= 1): calls f(voxel index). Returns false for a bad sub.
@@ -209,7 +242,7 @@ struct OccupancyMap::Impl {
   Eigen::AlignedBox3f bounds;
 
   std::vector<Block> blocks;
-  std::vector<Voxel> pool;
+  occupancy_detail::SlabPool pool;
   std::vector<int32_t> free_slabs;
   BlockHash hash;
   uint64_t version = 0;
@@ -243,8 +276,8 @@ struct OccupancyMap::Impl {
     hash.insert(m, i);
     return i;
   }
-  Voxel* fine(const Block& b) { return pool.data() + size_t(b.slab) * 512; }
-  const Voxel* fine(const Block& b) const { return pool.data() + size_t(b.slab) * 512; }
+  Voxel* fine(const Block& b) { return pool.at(b.slab); }
+  const Voxel* fine(const Block& b) const { return pool.at(b.slab); }
   Voxel voxel_at(const Eigen::Vector3i& v) const {
     using namespace occupancy_detail;
     const Eigen::Vector3i bk(v.x() >> kBlockShift, v.y() >> kBlockShift, v.z() >> kBlockShift);

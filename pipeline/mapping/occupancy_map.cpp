@@ -1,10 +1,14 @@
 #include "pipeline/mapping/occupancy_map.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <string>
 
 #include "pipeline/mapping/frontiers.hpp"
@@ -12,6 +16,25 @@
 #include "pipeline/mapping/occupancy_internal.hpp"
 
 namespace semexp::pipeline {
+
+namespace occupancy_detail {
+
+int32_t SlabPool::add() {
+  if (size_ == int32_t(segments_.size()) * kSlabsPerSegment) {
+    constexpr size_t kBytes = size_t(kSlabsPerSegment) * 512 * sizeof(Voxel);  // 2 MiB
+    void* p = std::aligned_alloc(kBytes, kBytes);
+    if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    ::madvise(p, kBytes, MADV_HUGEPAGE);  // a hint; without it the pages are 4 KiB
+#endif
+    segments_.emplace_back(static_cast<Voxel*>(p));
+  }
+  return size_++;
+}
+
+void SlabPool::Release::operator()(Voxel* p) const { std::free(p); }
+
+}  // namespace occupancy_detail
 
 using namespace occupancy_detail;
 
@@ -76,11 +99,11 @@ const OccupancyMapConfig& OccupancyMap::config() const { return impl_->config; }
 uint64_t OccupancyMap::version() const { return impl_->version; }
 size_t OccupancyMap::block_count() const { return impl_->blocks.size(); }
 size_t OccupancyMap::fine_block_count() const {
-  return impl_->pool.size() / kBlockVoxels - impl_->free_slabs.size();
+  return size_t(impl_->pool.size()) - impl_->free_slabs.size();
 }
 size_t OccupancyMap::memory_bytes() const {
   const Impl& m = *impl_;
-  return sizeof(Impl) + m.blocks.capacity() * sizeof(Block) + m.pool.capacity() * sizeof(Voxel) +
+  return sizeof(Impl) + m.blocks.capacity() * sizeof(Block) + m.pool.bytes() +
          m.free_slabs.capacity() * sizeof(int32_t) + m.hash.memory_bytes() +
          m.frontier_cache.capacity() * sizeof(Eigen::Vector3i);
 }
