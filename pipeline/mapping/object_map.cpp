@@ -1,10 +1,13 @@
 #include "pipeline/mapping/object_map.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "pipeline/mapping/marching_cubes.hpp"
+#include "pipeline/mapping/project4.hpp"
 
 namespace semexp::pipeline {
 
@@ -180,6 +183,8 @@ TriangleMesh ObjectMap::mesh() const {
 
 ObjectMap::Block& ObjectMap::allocate(const Eigen::Vector3i& b) {
   const uint64_t key = object_block_key(b);
+  // find first: emplace would build (allocate) a node before finding the key is there.
+  if (auto found = index_.find(key); found != index_.end()) return *blocks_[found->second];
   auto [it, inserted] = index_.emplace(key, uint32_t(blocks_.size()));
   if (inserted) {
     auto blk = std::make_unique<Block>();
@@ -226,7 +231,11 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
   const float step = std::min(truncation_, 0.5f * block_m);
   const float margin = config_.margin;
   Eigen::AlignedBox3f grown = extent_;
-  uint64_t last_key = ~uint64_t(0);
+  // Keys allocated in this call, direct-mapped: neighbouring pixels and the steps along one ray
+  // fall in a few blocks, and a repeat skips the block index. Only repeats are skipped, so
+  // blocks are created in the same order.
+  std::array<uint64_t, 256> recent;
+  recent.fill(~uint64_t(0));
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       Eigen::Vector3f p;
@@ -242,8 +251,9 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
         const Eigen::Vector3f q = p + s * dir;
         const Eigen::Vector3i b = (q / block_m).array().floor().cast<int>();
         const uint64_t key = object_block_key(b);
-        if (key == last_key) continue;
-        last_key = key;
+        uint64_t& slot = recent[size_t((key * 0x9E3779B97F4A7C15ull) >> 56)];
+        if (slot == key) continue;
+        slot = key;
         allocate(b);
       }
     }
@@ -291,6 +301,9 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
     }
   }
 
+  // Per-voxel projections of one block (pass 1 below).
+  alignas(16) std::array<int32_t, kBlockVoxels> pixel;
+  alignas(16) std::array<float, kBlockVoxels> px, py, pz;
   for (auto& bp : blocks_) {
     Block& blk = *bp;
     const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * kBlockSize);
@@ -331,71 +344,86 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       continue;
     }
     const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
-    int i = 0;
-    for (int z = 0; z < kBlockSize; ++z) {
-      for (int y = 0; y < kBlockSize; ++y) {
-        Eigen::Vector3f p = base + float(z) * dz + float(y) * dy;
-        for (int x = 0; x < kBlockSize; ++x, ++i, p += dx) {
-          if (p.z() < 1e-4f) continue;
-          const float inv_z = 1.0f / p.z();
-          // Nearest pixel; bx0, by0 >= 0, so truncation is floor for every accepted value.
-          const float fu = cam.fx * p.x() * inv_z + cam.cx + 0.5f;
-          const float fv = cam.fy * p.y() * inv_z + cam.cy + 0.5f;
-          if (!(fu >= float(bx0) && fu < float(bx1) && fv >= float(by0) && fv < float(by1)))
-            continue;
-          const int u = int(fu), v = int(fv);
-          const uint8_t label = labels.data[size_t(v) * size_t(labels.width) + size_t(u)];
-          if (label == uint8_t(PixelLabel::kSkip)) continue;
-          const float d = frame.depth.data[size_t(v) * size_t(frame.depth.width) + size_t(u)];
-          if (!(d >= cam.d_min && d <= cam.d_max)) continue;
-          const float range = p.norm();
-          const float sdf = (d - p.z()) * range * inv_z;
-          if (sdf < -trunc) continue;
-          ObjectVoxel& vox = blk.voxels[size_t(i)];
-          // An undetected object's depth refines what is known of it and adds nothing: a new
-          // voxel would start at the unknown foreground prior, which counts as foreground, so
-          // the render would spread over whatever surface lies next to the object (another
-          // chair, the floor) and take later detections of it.
-          if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
-          // A voxel already held at the truncation distance (free) that is measured free again
-          // is left as it is: counting such measurements in its weight would change every voxel
-          // in front of the surface at every frame (the deltas) and only make a later surface
-          // measurement there move it more slowly.
-          if (sdf >= trunc && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
-          const ObjectVoxel before = vox;
-          const float w = float(vox.weight);
-          const float inv_w1 = 1.0f / (w + 1.0f);
-          const float tsdf = std::min(1.0f, sdf * inv_trunc);
-          vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
-          vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
-          if (sdf < trunc) {
-            // Colour and foreground are only measured near the surface; the first such
-            // measurement (no minimum distance yet) replaces the initial values, later ones
-            // are averaged with the voxel's weight.
-            const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
-            const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
-            if (colour) {
-              const Rgb8 m = frame.rgb.data[size_t(v) * size_t(frame.rgb.width) + size_t(u)];
-              auto avg = [&](uint8_t a, uint8_t b) {
-                return uint8_t(
-                    ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
-              };
-              vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
-            }
-            vox.min_distance_mm =
-                std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
-            if (label != uint8_t(PixelLabel::kNoForeground)) {
-              const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
-              const float fg = float(vox.foreground);
-              vox.foreground =
-                  uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
-            }
-          }
-          if (!(vox == before)) {
-            blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
-            ++changed;
-          }
+    // Pass 1, four voxels at a time (project4): the nearest pixel inside the block's pixel box,
+    // or -1; bx0, by0 >= 0, so truncation is floor for every accepted value.
+    static_assert(kBlockSize == 8);
+    {
+      const float sx[3] = {dx.x(), dx.y(), dx.z()};
+      const V4f fx0 = V4f{} + float(bx0), fx1 = V4f{} + float(bx1);
+      const V4f fy0 = V4f{} + float(by0), fy1 = V4f{} + float(by1);
+      for (int zy = 0; zy < 64; ++zy) {
+        const Eigen::Vector3f row = base + float(zy >> 3) * dz + float(zy & 7) * dy;
+        const float r3[3] = {row.x(), row.y(), row.z()};
+        for (int half = 0; half < 2; ++half) {
+          const Projected4 q =
+              project4(r3, sx, float(4 * half), cam.fx, cam.fy, cam.cx, cam.cy, 1e-4f);
+          const V4f fu = q.u + 0.5f, fv = q.v + 0.5f;
+          const V4i in = q.front & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
+          const V4i pix = in ? __builtin_convertvector(fv, V4i) * int32_t(labels.width) +
+                                   __builtin_convertvector(fu, V4i)
+                             : V4i{} - 1;
+          const size_t at = size_t(8 * zy + 4 * half);
+          std::memcpy(pixel.data() + at, &pix, sizeof pix);
+          std::memcpy(px.data() + at, &q.x, sizeof q.x);
+          std::memcpy(py.data() + at, &q.y, sizeof q.y);
+          std::memcpy(pz.data() + at, &q.z, sizeof q.z);
         }
+      }
+    }
+    // Pass 2: the update of each voxel that projects into the box.
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      const int32_t pix = pixel[size_t(i)];
+      if (pix < 0) continue;
+      const uint8_t label = labels.data[size_t(pix)];
+      if (label == uint8_t(PixelLabel::kSkip)) continue;
+      const float d = frame.depth.data[size_t(pix)];
+      if (!(d >= cam.d_min && d <= cam.d_max)) continue;
+      const Eigen::Vector3f p(px[size_t(i)], py[size_t(i)], pz[size_t(i)]);
+      const float inv_z = 1.0f / p.z();
+      const float range = p.norm();
+      const float sdf = (d - p.z()) * range * inv_z;
+      if (sdf < -trunc) continue;
+      ObjectVoxel& vox = blk.voxels[size_t(i)];
+      // An undetected object's depth refines what is known of it and adds nothing: a new
+      // voxel would start at the unknown foreground prior, which counts as foreground, so
+      // the render would spread over whatever surface lies next to the object (another
+      // chair, the floor) and take later detections of it.
+      if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
+      // A voxel already held at the truncation distance (free) that is measured free again
+      // is left as it is: counting such measurements in its weight would change every voxel
+      // in front of the surface at every frame (the deltas) and only make a later surface
+      // measurement there move it more slowly.
+      if (sdf >= trunc && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
+      const ObjectVoxel before = vox;
+      const float w = float(vox.weight);
+      const float inv_w1 = 1.0f / (w + 1.0f);
+      const float tsdf = std::min(1.0f, sdf * inv_trunc);
+      vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
+      vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
+      if (sdf < trunc) {
+        // Colour and foreground are only measured near the surface; the first such
+        // measurement (no minimum distance yet) replaces the initial values, later ones
+        // are averaged with the voxel's weight.
+        const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
+        const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
+        if (colour) {
+          const Rgb8 m = frame.rgb.data[size_t(pix)];
+          auto avg = [&](uint8_t a, uint8_t b) {
+            return uint8_t(ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
+          };
+          vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
+        }
+        vox.min_distance_mm = std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
+        if (label != uint8_t(PixelLabel::kNoForeground)) {
+          const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
+          const float fg = float(vox.foreground);
+          vox.foreground =
+              uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
+        }
+      }
+      if (!(vox == before)) {
+        blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+        ++changed;
       }
     }
   }

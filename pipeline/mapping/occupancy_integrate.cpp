@@ -10,15 +10,13 @@
 
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
+#include "pipeline/mapping/project4.hpp"
 
 namespace semexp::pipeline {
 
 using namespace occupancy_detail;
 
 namespace {
-
-typedef float V4f __attribute__((vector_size(16)));
-typedef int32_t V4i __attribute__((vector_size(16)));
 
 int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
 
@@ -569,31 +567,25 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   auto fine_block = [&](const Eigen::Vector3i& bk) {
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
     const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
-    // Pass 1, four voxels at a time (GCC vector extensions: SSE2 on x86-64, exact IEEE single
-    // precision like the scalar code): each voxel's pixel, or -1 behind the camera or outside
-    // the image.
+    // Pass 1, four voxels at a time (project4): each voxel's pixel, or -1 behind the camera or
+    // outside the image.
     bool cut = false, hit = false, any = false;
     {
       const V4f u_max = V4f{} + (float(W) - 0.5f), v_max = V4f{} + (float(H) - 0.5f);
-      const V4f k_lo = {0.0f, 1.0f, 2.0f, 3.0f}, k_hi = k_lo + 4.0f;
+      const float sx[3] = {step_x.x(), step_x.y(), step_x.z()};
       V4i cut_any = {};
       for (int zy = 0; zy < 64; ++zy) {
         const Eigen::Vector3f row = p0_C + step_z * float(zy >> 3) + step_y * float(zy & 7);
+        const float r3[3] = {row.x(), row.y(), row.z()};
         for (int half = 0; half < 2; ++half) {
-          const V4f k = half ? k_hi : k_lo;
-          const V4f px = row.x() + step_x.x() * k;
-          const V4f py = row.y() + step_x.y() * k;
-          const V4f pz = row.z() + step_x.z() * k;
-          const V4i front = pz > 1e-4f;
-          const V4f iz = 1.0f / (front ? pz : V4f{} + 1.0f);
-          const V4f u = fx * px * iz + cx, v = fy * py * iz + cy;
-          const V4i in = (u > -0.5f) & (u < u_max) & (v > -0.5f) & (v < v_max);
-          const V4i ix = __builtin_convertvector(u + 0.5f, V4i);
-          const V4i iy = __builtin_convertvector(v + 0.5f, V4i);
-          const V4i pix = (front & in) ? iy * W + ix : V4i{} - 1;
-          cut_any |= front & ~in;
+          const Projected4 q = project4(r3, sx, float(4 * half), fx, fy, cx, cy, 1e-4f);
+          const V4i in = (q.u > -0.5f) & (q.u < u_max) & (q.v > -0.5f) & (q.v < v_max);
+          const V4i ix = __builtin_convertvector(q.u + 0.5f, V4i);
+          const V4i iy = __builtin_convertvector(q.v + 0.5f, V4i);
+          const V4i pix = (q.front & in) ? iy * W + ix : V4i{} - 1;
+          cut_any |= q.front & ~in;
           std::memcpy(pixel.data() + 8 * zy + 4 * half, &pix, sizeof pix);
-          std::memcpy(depth_z.data() + 8 * zy + 4 * half, &pz, sizeof pz);
+          std::memcpy(depth_z.data() + 8 * zy + 4 * half, &q.z, sizeof q.z);
         }
       }
       cut = (cut_any[0] | cut_any[1] | cut_any[2] | cut_any[3]) != 0;
