@@ -45,6 +45,17 @@ DeltaWriter::DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size,
   assert(value_size > 0 && value_size <= kMaxValueSize && group_shift < 64);
 }
 
+void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,
+                        uint32_t group_shift) {
+  assert(value_size > 0 && value_size <= kMaxValueSize && group_shift < 64);
+  kind_ = kind;
+  sequence_ = sequence;
+  value_size_ = value_size;
+  group_shift_ = group_shift;
+  keys_.clear();
+  values_.clear();
+}
+
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   assert(keys_.empty() || key > keys_.back());
   keys_.push_back(key);
@@ -66,7 +77,8 @@ std::vector<uint8_t> DeltaWriter::finish() {
   put_varint(out, n);
   const uint64_t low_mask = group_shift_ == 0 ? 0 : (~0ull >> (64 - group_shift_));
   // Groups: (gap of the high part, entry count).
-  std::vector<std::pair<uint64_t, uint64_t>> groups;
+  std::vector<std::pair<uint64_t, uint64_t>>& groups = groups_;
+  groups.clear();
   for (uint64_t k : keys_) {
     const uint64_t hi = group_shift_ == 0 ? k : k >> group_shift_;
     if (groups.empty() || groups.back().first != hi)

@@ -18,6 +18,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "common/fnv1a.hpp"
@@ -33,6 +34,9 @@ class DeltaWriter {
  public:
   // group_shift in [0, 63]: keys sharing key >> group_shift form a group.
   DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size, uint32_t group_shift = 0);
+  // Starts a new payload with these parameters, keeping the memory of the previous ones (a map
+  // writes one payload per frame).
+  void reset(uint32_t kind, uint64_t sequence, uint32_t value_size, uint32_t group_shift = 0);
   // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
   void add(uint64_t key, const uint8_t* value);
   size_t entries() const { return keys_.size(); }
@@ -46,6 +50,7 @@ class DeltaWriter {
   uint32_t group_shift_;
   std::vector<uint64_t> keys_;
   std::vector<uint8_t> values_;
+  std::vector<std::pair<uint64_t, uint64_t>> groups_;  // finish()'s scratch
 };
 
 // A decoded payload: keys[i] with value bytes values[i * value_size, (i + 1) * value_size).

@@ -100,62 +100,6 @@ bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step
   return true;
 }
 
-// Min/max pyramid of the per-pixel update limits: `lo` is the camera z below which a voxel is
-// free, `hi` the z up to which any update happens. Each level halves the resolution (rounding
-// up), so a rectangle is bounded by the <= 2 x 2 tiles of the first level where it spans <= 2.
-struct Pyramid {
-  std::vector<int> w, h;
-  std::vector<std::vector<float>> lo, hi;
-
-  void build(const std::vector<float>& near, const std::vector<float>& far, int width, int height) {
-    w.assign(1, width);
-    h.assign(1, height);
-    lo.resize(1);
-    hi.resize(1);
-    lo[0] = near;
-    hi[0] = far;
-    while (w.back() > 1 || h.back() > 1) {
-      const int pw = w.back(), ph = h.back();
-      const int nw = (pw + 1) / 2, nh = (ph + 1) / 2;
-      const size_t L = lo.size();
-      lo.emplace_back(size_t(nw) * nh);
-      hi.emplace_back(size_t(nw) * nh);
-      const std::vector<float>& plo = lo[L - 1];
-      const std::vector<float>& phi = hi[L - 1];
-      for (int y = 0; y < nh; ++y) {
-        const int y0 = 2 * y, y1 = std::min(2 * y + 1, ph - 1);
-        for (int x = 0; x < nw; ++x) {
-          const int x0 = 2 * x, x1 = std::min(2 * x + 1, pw - 1);
-          const size_t a = size_t(y0) * pw + x0, b = size_t(y0) * pw + x1, c = size_t(y1) * pw + x0,
-                       d = size_t(y1) * pw + x1;
-          lo[L][size_t(y) * nw + x] = std::min(std::min(plo[a], plo[b]), std::min(plo[c], plo[d]));
-          hi[L][size_t(y) * nw + x] = std::max(std::max(phi[a], phi[b]), std::max(phi[c], phi[d]));
-        }
-      }
-      w.push_back(nw);
-      h.push_back(nh);
-    }
-  }
-  // Bounds over pixels [x0, x1] x [y0, y1] (inclusive, inside the image), conservative: the
-  // tiles of the first level where the rectangle spans at most 4 x 4 of them.
-  void query(int x0, int x1, int y0, int y1, float& out_lo, float& out_hi) const {
-    int L = 0;
-    while (((x1 >> L) - (x0 >> L)) > 3 || ((y1 >> L) - (y0 >> L)) > 3) ++L;
-    const int ww = w[L];
-    const std::vector<float>& lo_l = lo[L];
-    const std::vector<float>& hi_l = hi[L];
-    float l = lo_l[size_t(y0 >> L) * ww + size_t(x0 >> L)],
-          hh = hi_l[size_t(y0 >> L) * ww + size_t(x0 >> L)];
-    for (int y = y0 >> L; y <= (y1 >> L); ++y)
-      for (int x = x0 >> L; x <= (x1 >> L); ++x) {
-        l = std::min(l, lo_l[size_t(y) * ww + x]);
-        hh = std::max(hh, hi_l[size_t(y) * ww + x]);
-      }
-    out_lo = l;
-    out_hi = hh;
-  }
-};
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -346,7 +290,8 @@ void OccupancyMap::Impl::update_frontiers() {
 BackgroundDelta OccupancyMap::Impl::write_delta() {
   std::sort(groups.begin(), groups.end(),
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
-  DeltaWriter w(kBackgroundDeltaKind, version, 8, 10);
+  DeltaWriter& w = delta_writer;
+  w.reset(kBackgroundDeltaKind, version, 8, 10);
   BackgroundDelta out;
   uint8_t buf[8];
   auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
@@ -502,7 +447,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // Per-pixel limits: voxels with camera z < near are free, near <= z <= far are hits (only for
   // valid readings: far < near marks "no hit"), beyond is unobserved. `reach` is the largest z
   // that is updated at all (the pyramid's max).
-  std::vector<float> near(size_t(W) * H), far(size_t(W) * H), reach(size_t(W) * H);
+  std::vector<float>& near = m.near;
+  std::vector<float>& far = m.far;
+  std::vector<float>& reach = m.reach;
+  near.resize(size_t(W) * H);
+  far.resize(size_t(W) * H);
+  reach.resize(size_t(W) * H);
   float reach_max = 0.0f;
   for (size_t i = 0; i < near.size(); ++i) {
     const float d = frame.depth.data[i];
@@ -524,7 +474,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     m.update_frontiers();
     return m.write_delta();
   }
-  Pyramid pyr;
+  Pyramid& pyr = m.pyramid;
   pyr.build(near, reach, W, H);
 
   const Eigen::Matrix3f R_CW = frame.T_WC.linear().transpose();

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "pipeline/mapping/frontiers.hpp"
+#include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_map.hpp"
 
 namespace semexp::pipeline::occupancy_detail {
@@ -219,6 +220,63 @@ bool for_each_cell_voxel(unsigned sub, F&& f) {
   return true;
 }
 
+// Min/max pyramid of the per-pixel update limits: `lo` is the camera z below which a voxel is
+// free, `hi` the z up to which any update happens. Each level halves the resolution (rounding
+// up), so a rectangle is bounded by the <= 4 x 4 tiles of the first level where it spans <= 4.
+struct Pyramid {
+  std::vector<int> w, h;
+  std::vector<std::vector<float>> lo, hi;
+
+  // Rebuilt every frame in the memory of the previous one.
+  void build(const std::vector<float>& near, const std::vector<float>& far, int width, int height) {
+    w.assign(1, width);
+    h.assign(1, height);
+    while (w.back() > 1 || h.back() > 1) {
+      w.push_back((w.back() + 1) / 2);
+      h.push_back((h.back() + 1) / 2);
+    }
+    lo.resize(w.size());
+    hi.resize(w.size());
+    lo[0].assign(near.begin(), near.end());
+    hi[0].assign(far.begin(), far.end());
+    for (size_t L = 1; L < w.size(); ++L) {
+      const int pw = w[L - 1], ph = h[L - 1], nw = w[L], nh = h[L];
+      lo[L].resize(size_t(nw) * nh);
+      hi[L].resize(size_t(nw) * nh);
+      const std::vector<float>& plo = lo[L - 1];
+      const std::vector<float>& phi = hi[L - 1];
+      for (int y = 0; y < nh; ++y) {
+        const int y0 = 2 * y, y1 = std::min(2 * y + 1, ph - 1);
+        for (int x = 0; x < nw; ++x) {
+          const int x0 = 2 * x, x1 = std::min(2 * x + 1, pw - 1);
+          const size_t a = size_t(y0) * pw + x0, b = size_t(y0) * pw + x1, c = size_t(y1) * pw + x0,
+                       d = size_t(y1) * pw + x1;
+          lo[L][size_t(y) * nw + x] = std::min(std::min(plo[a], plo[b]), std::min(plo[c], plo[d]));
+          hi[L][size_t(y) * nw + x] = std::max(std::max(phi[a], phi[b]), std::max(phi[c], phi[d]));
+        }
+      }
+    }
+  }
+  // Bounds over pixels [x0, x1] x [y0, y1] (inclusive, inside the image), conservative: the
+  // tiles of the first level where the rectangle spans at most 4 x 4 of them.
+  void query(int x0, int x1, int y0, int y1, float& out_lo, float& out_hi) const {
+    int L = 0;
+    while (((x1 >> L) - (x0 >> L)) > 3 || ((y1 >> L) - (y0 >> L)) > 3) ++L;
+    const int ww = w[L];
+    const std::vector<float>& lo_l = lo[L];
+    const std::vector<float>& hi_l = hi[L];
+    float l = lo_l[size_t(y0 >> L) * ww + size_t(x0 >> L)],
+          hh = hi_l[size_t(y0 >> L) * ww + size_t(x0 >> L)];
+    for (int y = y0 >> L; y <= (y1 >> L); ++y)
+      for (int x = x0 >> L; x <= (x1 >> L); ++x) {
+        l = std::min(l, lo_l[size_t(y) * ww + x]);
+        hh = std::max(hh, hi_l[size_t(y) * ww + x]);
+      }
+    out_lo = l;
+    out_hi = hh;
+  }
+};
+
 }  // namespace semexp::pipeline::occupancy_detail
 
 namespace semexp::pipeline {
@@ -253,7 +311,10 @@ struct OccupancyMap::Impl {
   mutable std::vector<Eigen::Vector3i> frontier_cache;
   mutable bool frontier_cache_valid = true;
 
-  // Per-update scratch.
+  // Per-update scratch, kept so that frames reuse its memory (fresh pages are costly).
+  std::vector<float> near, far, reach;  // per-pixel update limits (integrate)
+  occupancy_detail::Pyramid pyramid;
+  DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta
   std::vector<DeltaEntry> entries;
   std::vector<DeltaGroup> groups;
   std::vector<uint32_t> class_dirty;
