@@ -54,11 +54,31 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
                                     const Image<float>& background_depth,
                                     const MatchingConfig& config) {
   ObjectMaskImage out;
+  Image<float> zbuf;
+  render_object_masks(objects, cam, T_WC, background_depth, config, out, zbuf);
+  return out;
+}
+
+namespace {
+template <typename T>
+void reset_image(Image<T>& im, int W, int H, T value) {
+  if (im.same_size(W, H) && im.data.size() == size_t(W) * size_t(H)) {
+    std::fill(im.data.begin(), im.data.end(), value);
+  } else {
+    im = Image<T>(W, H, value);
+  }
+}
+}  // namespace
+
+void render_object_masks(const std::vector<const ObjectMap*>& objects, const PinholeCamera& cam,
+                         const Eigen::Isometry3f& T_WC, const Image<float>& background_depth,
+                         const MatchingConfig& config, ObjectMaskImage& out, Image<float>& zbuf) {
   const int W = cam.width, H = cam.height;
-  out.id = Image<uint32_t>(W, H, 0);
-  out.depth = Image<float>(W, H, 0.0f);
+  reset_image(out.id, W, H, uint32_t(0));
+  reset_image(out.depth, W, H, 0.0f);
+  out.visible.clear();
   const float inf = std::numeric_limits<float>::infinity();
-  Image<float> zbuf(W, H, inf);
+  reset_image(zbuf, W, H, inf);
   const Eigen::Isometry3f T_CW = T_WC.inverse();
   const Eigen::Matrix3f R_CW = T_CW.linear();
   const float z_near = std::max(cam.d_min, 1e-3f);
@@ -136,6 +156,9 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
     if (it == extents.end() || it->first != id || it->second.isEmpty()) return false;
     return it->second.contains(T_WC * (depth * cam.ray_C(float(x), float(y))));
   };
+  uint32_t last_id = 0;
+  ObjectMaskImage::Stats* last = nullptr;
+  bool fresh = false;
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       const size_t k = size_t(y) * size_t(W) + size_t(x);
@@ -148,8 +171,16 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
         continue;
       }
       out.depth.data[k] = z;
-      auto [it, fresh] = out.visible.try_emplace(id);
-      auto& s = it->second;
+      // Runs of one id along a row look the map up once.
+      if (id != last_id) {
+        auto [it, is_new] = out.visible.try_emplace(id);
+        last = &it->second;
+        last_id = id;
+        fresh = is_new;
+      } else {
+        fresh = false;
+      }
+      auto& s = *last;
       if (fresh) {
         s.x0 = x, s.x1 = x + 1, s.y0 = y, s.y1 = y + 1;
       } else {
@@ -159,7 +190,6 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
       ++s.pixels;
     }
   }
-  return out;
 }
 
 Status validate_detections(const std::vector<Detection>& detections, const PinholeCamera& cam) {

@@ -81,6 +81,11 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
                                     const PinholeCamera& camera, const Eigen::Isometry3f& T_WC,
                                     const Image<float>& background_depth,
                                     const MatchingConfig& config);
+// The same into `out`, reusing its images and the depth buffer `zbuf` (scratch) from a previous
+// frame.
+void render_object_masks(const std::vector<const ObjectMap*>& objects, const PinholeCamera& camera,
+                         const Eigen::Isometry3f& T_WC, const Image<float>& background_depth,
+                         const MatchingConfig& config, ObjectMaskImage& out, Image<float>& zbuf);
 
 // kDiscardedCovered: a detection that the coverage rule would match, but whose objects other
 // detections took. It lies on known objects, so it is not a new one; creating it made a copy

@@ -67,11 +67,15 @@ const ObjectMap* ObjectMaps::find(uint32_t id) const {
 
 ObjectMap* ObjectMaps::find_mutable(uint32_t id) { return const_cast<ObjectMap*>(find(id)); }
 
-ObjectMaskImage ObjectMaps::render(const PinholeCamera& camera, const Eigen::Isometry3f& T_WC,
-                                   const Image<float>& background_depth) const {
+std::vector<const ObjectMap*> ObjectMaps::object_list() const {
   std::vector<const ObjectMap*> objs;
   for (const auto& o : objects_) objs.push_back(o.get());
-  return render_object_masks(objs, camera, T_WC, background_depth, matching_config_);
+  return objs;
+}
+
+ObjectMaskImage ObjectMaps::render(const PinholeCamera& camera, const Eigen::Isometry3f& T_WC,
+                                   const Image<float>& background_depth) const {
+  return render_object_masks(object_list(), camera, T_WC, background_depth, matching_config_);
 }
 
 Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
@@ -85,7 +89,9 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
   if (!labels_.same_size(W, H)) labels_ = Image<uint8_t>(W, H, 0);
 
   ObjectsUpdate update;
-  const ObjectMaskImage rendered = render(cam, frame.T_WC, background_depth);
+  render_object_masks(object_list(), cam, frame.T_WC, background_depth, matching_config_, rendered_,
+                      zbuf_);
+  const ObjectMaskImage& rendered = rendered_;
   std::map<uint32_t, std::string> classes;
   std::map<uint32_t, Eigen::AlignedBox3f> extents;
   for (const auto& o : objects_) {

@@ -76,7 +76,11 @@ class ObjectMaps {
   std::vector<std::unique_ptr<ObjectMap>> objects_;
   uint32_t next_id_ = 1;
   uint64_t version_ = 0;
-  Image<uint8_t> labels_;  // scratch, all kSkip between calls
+  std::vector<const ObjectMap*> object_list() const;  // in id order
+
+  Image<uint8_t> labels_;     // scratch, all kSkip between calls
+  ObjectMaskImage rendered_;  // scratch of integrate(): the render of the known objects
+  Image<float> zbuf_;         // and its depth buffer
 };
 
 }  // namespace semexp::pipeline
