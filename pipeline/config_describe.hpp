@@ -52,6 +52,7 @@ void describe(V& v, MatchingConfig& c) {
   v.field("min_containment_share", c.min_containment_share);
   v.field("min_coverage", c.min_coverage);
   v.field("min_inside_extent", c.min_inside_extent);
+  v.field("merge_inside_share", c.merge_inside_share);
 }
 
 template <class V>

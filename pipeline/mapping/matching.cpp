@@ -30,6 +30,8 @@ Status MatchingConfig::validate() const {
     return bad("min_coverage must be in [0, 1]");
   if (!std::isfinite(min_inside_extent) || min_inside_extent < 0.0f || min_inside_extent > 1.0f)
     return bad("min_inside_extent must be in [0, 1]");
+  if (!std::isfinite(merge_inside_share) || merge_inside_share < 0.0f || merge_inside_share > 1.0f)
+    return bad("merge_inside_share must be in [0, 1]");
   return Status::ok();
 }
 

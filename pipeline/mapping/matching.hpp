@@ -63,6 +63,11 @@ struct MatchingConfig {
   // hidden behind the side now measured, so that its render shows little or nothing of it.
   // 0 disables it.
   float min_inside_extent = 0.5f;
+  // After the fact: a same-class object of which at least `merge_inside_share` of the surface
+  // voxels lie inside another's extent (grown by occlusion_tolerance) is a duplicate of it
+  // (first seen in part, then, from where no rule could match, created again whole) and is
+  // fused into the object with the lower id at the start of the next integration. 0 disables.
+  float merge_inside_share = 0.5f;
   Status validate() const;
 };
 

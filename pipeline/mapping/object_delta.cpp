@@ -208,17 +208,26 @@ uint64_t delta_digest(const ObjectsDelta& d) {
   std::vector<uint8_t> o;
   put_u64(o, d.version);
   for (const auto& e : d.entries) put_u64(o, e.digest);
+  // Nothing for a delta without merges, so format-1 digests stay what they were.
+  for (const auto& [removed, into] : d.merged) put_u64(o, uint64_t(removed) << 32 | into);
   return fnv1a64(o.data(), o.size());
 }
 
 std::vector<uint8_t> serialize_objects_delta(const ObjectsDelta& delta) {
-  std::vector<uint8_t> o = {'S', 'X', 'O', 'D', 1};
+  std::vector<uint8_t> o = {'S', 'X', 'O', 'D', uint8_t(delta.merged.empty() ? 1 : 2)};
   put_u64(o, delta.version);
   put_varint(o, delta.entries.size());
   for (const auto& e : delta.entries) {
     put_entry_fields(o, e);
     put_varint(o, e.voxels);
     put_u64(o, e.digest);
+  }
+  if (!delta.merged.empty()) {
+    put_varint(o, delta.merged.size());
+    for (const auto& [removed, into] : delta.merged) {
+      put_u32(o, removed);
+      put_u32(o, into);
+    }
   }
   put_u64(o, delta.digest);
   return o;
@@ -230,7 +239,10 @@ Result<ObjectsDelta> parse_objects_delta(const std::vector<uint8_t>& bytes) {
   if (bytes.size() < 5 || std::memcmp(bytes.data(), "SXOD", 4) != 0)
     return error(ErrorCode::kBadInput, name + ": bad magic");
   r.pos = 4;
-  if (r.u8() != 1) return error(ErrorCode::kUnsupported, name + ": unknown format version");
+  const uint8_t format = r.u8();
+  if (format != 1 && format != 2)
+    return error(ErrorCode::kUnsupported, name + ": format version " + std::to_string(format) +
+                                              " (this build reads 1 and 2)");
   ObjectsDelta d;
   d.version = r.u64();
   const uint64_t n = r.varint();
@@ -258,6 +270,15 @@ Result<ObjectsDelta> parse_objects_delta(const std::vector<uint8_t>& bytes) {
     if (!r.ok) return error(ErrorCode::kCorrupt, where + ": truncated");
     if (entry_digest(e) != e.digest) return error(ErrorCode::kCorrupt, where + ": digest mismatch");
     d.entries.push_back(std::move(e));
+  }
+  if (format == 2) {
+    const uint64_t m = r.varint();
+    if (!r.ok || m == 0 || !r.need(size_t(std::min<uint64_t>(m, bytes.size())) * 8))
+      return error(ErrorCode::kCorrupt, name + ": bad merge count");
+    for (uint64_t i = 0; i < m; ++i) {
+      const uint32_t removed = r.u32(), into = r.u32();
+      d.merged.emplace_back(removed, into);
+    }
   }
   d.digest = r.u64();
   if (!r.ok) return error(ErrorCode::kCorrupt, name + ": truncated");

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/fnv1a.hpp"
@@ -34,7 +35,11 @@ struct ObjectDeltaEntry {
 struct ObjectsDelta {
   uint64_t version = 0;                   // ObjectMaps::version() after applying this delta
   std::vector<ObjectDeltaEntry> entries;  // ascending object_id
-  uint64_t digest = 0;                    // FNV-1a 64 over version and the entry digests
+  // Duplicates fused this frame, as (removed id, id it went into), ascending removed id. The
+  // surviving object's entry holds the fused voxels; the removed one is dropped after the
+  // entries are applied.
+  std::vector<std::pair<uint32_t, uint32_t>> merged;
+  uint64_t digest = 0;  // FNV-1a 64 over version, the entry digests and the merges
 };
 
 // Payload of the changed voxels of `blocks` (sorted by coordinate, as changed_blocks() gives).
@@ -48,8 +53,9 @@ Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
 uint64_t entry_digest(const ObjectDeltaEntry& e);
 uint64_t delta_digest(const ObjectsDelta& d);
 
-// A self-contained byte form of a delta (magic "SXOD", format 1) for logging, and its parser,
-// which treats the bytes as untrusted (lengths and digests checked).
+// A self-contained byte form of a delta (magic "SXOD"; format 1, or 2 when it merges objects)
+// for logging, and its parser, which treats the bytes as untrusted (lengths and digests
+// checked) and reads both formats.
 std::vector<uint8_t> serialize_objects_delta(const ObjectsDelta& delta);
 Result<ObjectsDelta> parse_objects_delta(const std::vector<uint8_t>& bytes);
 

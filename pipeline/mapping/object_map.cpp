@@ -538,6 +538,60 @@ void ObjectMap::clear_changes() {
   for (Block* b : refresh) refresh_surface(*b);
 }
 
+size_t ObjectMap::surface_voxels_inside(const Eigen::AlignedBox3f& box, size_t* total) const {
+  size_t inside = 0, all = 0;
+  for (const auto& bp : blocks_) {
+    const Block& b = *bp;
+    for (size_t w = 0; w < b.surface.size(); ++w) {
+      for (uint64_t m = b.surface[w]; m; m &= m - 1) {
+        const int i = int(w * 64) + __builtin_ctzll(m);
+        const Eigen::Vector3i v =
+            b.coord * kBlockSize + Eigen::Vector3i(i & 7, (i >> 3) & 7, i >> 6);
+        ++all;
+        inside += box.contains(voxel_centre(v));
+      }
+    }
+  }
+  if (total) *total = all;
+  return inside;
+}
+
+size_t ObjectMap::merge_from(const ObjectMap& other) {
+  size_t changed = 0;
+  const int max_w = config_.max_weight;
+  for (const auto& op : other.blocks_) {
+    const Block& ob = *op;
+    Block* blk = nullptr;
+    for (int i = 0; i < kBlockVoxels; ++i) {
+      const ObjectVoxel& o = ob.voxels[size_t(i)];
+      if (!o.observed()) continue;
+      if (!blk) blk = &allocate(ob.coord);
+      ObjectVoxel& v = blk->voxels[size_t(i)];
+      const ObjectVoxel before = v;
+      if (!v.observed()) {
+        v = o;
+      } else {
+        const float wa = float(v.weight), wb = float(o.weight), inv = 1.0f / (wa + wb);
+        auto mix = [&](float a, float b) { return (a * wa + b * wb) * inv; };
+        v.tsdf = ObjectVoxel::quantize_tsdf(mix(v.tsdf_value(), o.tsdf_value()));
+        v.colour = {uint8_t(ObjectVoxel::round_nearest(mix(v.colour.r, o.colour.r))),
+                    uint8_t(ObjectVoxel::round_nearest(mix(v.colour.g, o.colour.g))),
+                    uint8_t(ObjectVoxel::round_nearest(mix(v.colour.b, o.colour.b)))};
+        v.foreground = uint8_t(
+            std::clamp(ObjectVoxel::round_nearest(mix(v.foreground, o.foreground)), 0, 255));
+        v.min_distance_mm = std::min(v.min_distance_mm, o.min_distance_mm);
+        v.weight = uint16_t(std::min(int(v.weight) + int(o.weight), max_w));
+      }
+      if (!(v == before)) {
+        blk->changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+        ++changed;
+      }
+    }
+  }
+  if (!other.extent_.isEmpty()) extent_.extend(other.extent_);
+  return changed;
+}
+
 void ObjectMap::recompute_bounds() {
   bounds_.setEmpty();
   const float block_m = resolution_ * kBlockSize;

@@ -171,6 +171,15 @@ class ObjectMap {
   void clear_changes();
   void recompute_bounds();
 
+  // Duplicates (ObjectMaps merges them): how many of this object's surface voxels have their
+  // centre inside `box`, and how many it has.
+  size_t surface_voxels_inside(const Eigen::AlignedBox3f& box, size_t* total) const;
+  // Fuses `other` (same resolution) into this map: each voxel both observed becomes their
+  // weighted average (TSDF, colour and foreground by weight, weights added up to the cap, the
+  // smaller minimum range), one observed by `other` alone is copied; the extent becomes the
+  // union. Marks the voxels that changed; returns their number.
+  size_t merge_from(const ObjectMap& other);
+
  private:
   // Recomputes Block::surface of `b` from the state bits of it and its neighbours.
   static void refresh_surface(Block& b);

@@ -78,6 +78,51 @@ ObjectMaskImage ObjectMaps::render(const PinholeCamera& camera, const Eigen::Iso
   return render_object_masks(object_list(), camera, T_WC, background_depth, matching_config_);
 }
 
+std::vector<uint32_t> ObjectMaps::merge_duplicates(
+    std::vector<std::pair<uint32_t, uint32_t>>& merged) {
+  std::vector<uint32_t> targets;
+  const float share = matching_config_.merge_inside_share;
+  if (share <= 0.0f) return targets;
+  const float tol = matching_config_.occlusion_tolerance;
+  std::vector<char> involved(objects_.size(), 0);  // one merge per object per frame
+  for (size_t b = 0; b < objects_.size(); ++b) {
+    const ObjectMap& B = *objects_[b];
+    if (involved[b] || B.extent().isEmpty()) continue;
+    size_t total = 0;
+    for (size_t a = 0; a < objects_.size(); ++a) {
+      const ObjectMap& A = *objects_[a];
+      if (a == b || involved[a] || A.extent().isEmpty() || A.class_name() != B.class_name() ||
+          A.resolution() != B.resolution())
+        continue;
+      Eigen::AlignedBox3f grown = A.extent();
+      grown.min().array() -= tol;
+      grown.max().array() += tol;
+      if (!grown.intersects(B.extent())) continue;
+      const size_t inside = B.surface_voxels_inside(grown, &total);
+      if (total == 0 || float(inside) < share * float(total)) continue;
+      // B duplicates A: the older of the two takes the other in.
+      const size_t keep = std::min(a, b), drop = std::max(a, b);
+      objects_[keep]->merge_from(*objects_[drop]);
+      merged.emplace_back(objects_[drop]->id(), objects_[keep]->id());
+      targets.push_back(objects_[keep]->id());
+      involved[a] = involved[b] = 1;
+      break;
+    }
+  }
+  if (merged.empty()) return targets;
+  // Drop the fused objects (ids ascending: objects_ is in id order).
+  std::sort(merged.begin(), merged.end());
+  std::sort(targets.begin(), targets.end());
+  std::vector<std::unique_ptr<ObjectMap>> kept;
+  for (auto& o : objects_) {
+    const bool gone = std::any_of(merged.begin(), merged.end(),
+                                  [&](const auto& m) { return m.first == o->id(); });
+    if (!gone) kept.push_back(std::move(o));
+  }
+  objects_ = std::move(kept);
+  return targets;
+}
+
 Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
                                             const std::vector<Detection>& detections,
                                             const Image<float>& background_depth) {
@@ -89,6 +134,7 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
   if (!labels_.same_size(W, H)) labels_ = Image<uint8_t>(W, H, 0);
 
   ObjectsUpdate update;
+  const std::vector<uint32_t> merge_targets = merge_duplicates(update.delta.merged);
   render_object_masks(object_list(), cam, frame.T_WC, background_depth, matching_config_, rendered_,
                       zbuf_);
   const ObjectMaskImage& rendered = rendered_;
@@ -141,6 +187,20 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
   }
 
   std::vector<std::unique_ptr<ObjectMap>> created;
+  std::vector<uint32_t> emitted;  // ids with an entry
+  auto emit_entry = [&](ObjectMap& obj, bool is_new) {
+    ObjectDeltaEntry e;
+    e.object_id = obj.id();
+    e.class_name = obj.class_name();
+    e.resolution = obj.resolution();
+    e.created = is_new;
+    e.extent = obj.extent();
+    e.payload = encode_changed_blocks(obj.changed_blocks(), &e.voxels);
+    e.digest = entry_digest(e);
+    update.changed_voxels += e.voxels;
+    update.delta.entries.push_back(std::move(e));
+    emitted.push_back(obj.id());
+  };
   // Reserved: growing would copy the entries, payloads and all (Eigen's box has no noexcept
   // move, so neither has the entry).
   update.delta.entries.reserve(jobs.size());
@@ -190,18 +250,10 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
       const size_t changed = obj->integrate(frame, labels_, x0, y0, x1, y1);
       obj->drop_unobserved_blocks(first_new);
       const bool keep = !fresh || fresh->block_count() > 0;
-      if (keep && (changed > 0 || !obj->extent().isApprox(extent_before))) {
-        ObjectDeltaEntry e;
-        e.object_id = obj->id();
-        e.class_name = obj->class_name();
-        e.resolution = obj->resolution();
-        e.created = fresh != nullptr;
-        e.extent = obj->extent();
-        e.payload = encode_changed_blocks(obj->changed_blocks(), &e.voxels);
-        e.digest = entry_digest(e);
-        update.changed_voxels += e.voxels;
-        update.delta.entries.push_back(std::move(e));
-      }
+      const bool merged_into =
+          std::binary_search(merge_targets.begin(), merge_targets.end(), obj->id());
+      if (keep && (changed > 0 || merged_into || !obj->extent().isApprox(extent_before)))
+        emit_entry(*obj, fresh != nullptr);
       obj->clear_changes();
       if (fresh) {
         MatchDecision& m = update.decisions[size_t(job.detection)];
@@ -220,6 +272,17 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
       std::fill_n(&labels_.data[size_t(y) * size_t(W) + size_t(x0)], size_t(x1 - x0), 0);
     }
   }
+  // Objects that took a duplicate in but were not integrated this frame.
+  for (uint32_t id : merge_targets) {
+    if (std::find(emitted.begin(), emitted.end(), id) != emitted.end()) continue;
+    ObjectMap* obj = find_mutable(id);
+    emit_entry(*obj, false);
+    obj->clear_changes();
+  }
+  std::sort(update.delta.entries.begin(), update.delta.entries.end(),
+            [](const ObjectDeltaEntry& a, const ObjectDeltaEntry& b) {
+              return a.object_id < b.object_id;
+            });
   update.discarded_depth = 0;
   for (const MatchDecision& m : update.decisions) {
     if (m.outcome == MatchOutcome::kCreated) ++update.created;
@@ -257,6 +320,19 @@ Status ObjectMaps::apply_delta(const ObjectsDelta& delta) {
     ObjectMap scratch(e.object_id, e.class_name, e.resolution, map_config_);
     if (Status s = apply_changed_blocks(scratch, e.payload, where); !s) return s;
   }
+  uint32_t prev_removed = 0;
+  for (const auto& [removed, into] : delta.merged) {
+    const std::string where = "objects delta " + std::to_string(delta.version) + ": merge of " +
+                              std::to_string(removed) + " into " + std::to_string(into);
+    if (removed <= prev_removed) return error(ErrorCode::kCorrupt, where + ": ids not ascending");
+    prev_removed = removed;
+    if (removed == into || !find(removed) || !find(into))
+      return error(ErrorCode::kCorrupt, where + ": unknown object");
+    for (const ObjectDeltaEntry& e : delta.entries) {
+      if (e.object_id == removed)
+        return error(ErrorCode::kCorrupt, where + ": the removed object has an entry");
+    }
+  }
   for (const ObjectDeltaEntry& e : delta.entries) {
     ObjectMap* obj = find_mutable(e.object_id);
     if (e.created) {
@@ -273,6 +349,11 @@ Status ObjectMaps::apply_delta(const ObjectsDelta& delta) {
     obj->set_extent(e.extent);
     obj->clear_changes();
     obj->recompute_bounds();
+  }
+  for (const auto& m : delta.merged) {
+    const uint32_t removed = m.first;
+    objects_.erase(std::find_if(objects_.begin(), objects_.end(),
+                                [&](const auto& o) { return o->id() == removed; }));
   }
   version_ = delta.version;
   return Status::ok();

@@ -77,6 +77,9 @@ class ObjectMaps {
   uint32_t next_id_ = 1;
   uint64_t version_ = 0;
   std::vector<const ObjectMap*> object_list() const;  // in id order
+  // Fuses duplicates (MatchingConfig::merge_inside_share), listing them as (removed, into) in
+  // `merged`; returns the ids that took one in, ascending.
+  std::vector<uint32_t> merge_duplicates(std::vector<std::pair<uint32_t, uint32_t>>& merged);
 
   Image<uint8_t> labels_;     // scratch, all kSkip between calls
   ObjectMaskImage rendered_;  // scratch of integrate(): the render of the known objects

@@ -600,5 +600,74 @@ TEST(Matching, BadInputsGiveClearErrors) {
   EXPECT_EQ(maps.version(), 0u);
 }
 
+// The voxels of two object maps are the same, block for block.
+void expect_same_voxels(const ObjectMap& a, const ObjectMap& b) {
+  ASSERT_EQ(a.sorted_block_coords(), b.sorted_block_coords());
+  for (const auto& c : a.sorted_block_coords())
+    EXPECT_TRUE(a.block(c)->voxels == b.block(c)->voxels) << c.transpose();
+}
+
+TEST(Matching, ADuplicateIsFusedIntoTheOlderObject) {
+  // A chair detected first in part (its left half), then whole from where no rule can match
+  // the two (every fallback off, IoU threshold 1): a second object is created over the first.
+  // At the next integration the first one, lying wholly inside the second's extent, is found
+  // a duplicate and the two are fused into the older id; the delta (format 2, through its
+  // byte form) replays the fusion exactly. Two separate chairs side by side stay two objects.
+  const std::vector<Shape> shapes = {
+      Shape::box({-6.0f, -6.0f, -0.2f}, {6.0f, 6.0f, 0.0f}, 0, {90, 90, 90}),
+      Shape::box({2.0f, -0.2f, 0.0f}, {2.4f, 0.2f, 0.8f}, 1, {200, 30, 30}),
+      Shape::box({2.0f, 0.5f, 0.0f}, {2.4f, 0.9f, 0.8f}, 2, {30, 200, 30})};
+  MatchingConfig strict;
+  strict.iou_threshold = 1.0f;
+  strict.min_containment = strict.min_coverage = strict.min_inside_extent = 0.0f;
+  ObjectMaps maps(ObjectMapConfig{}, strict), replayed(ObjectMapConfig{}, strict);
+  auto step = [&](const test::Rendered& r, const std::vector<Detection>& dets) {
+    auto up = maps.integrate(r.frame, dets, r.frame.depth);
+    EXPECT_TRUE(up.is_ok()) << up.status().message();
+    auto parsed = parse_objects_delta(serialize_objects_delta(up->delta));
+    EXPECT_TRUE(parsed.is_ok()) << parsed.status().message();
+    EXPECT_TRUE(replayed.apply_delta(*parsed).is_ok());
+    return *up;
+  };
+  const auto r0 = render(shapes, look_at({0.4f, 0.0f, 1.2f}, {2.2f, 0.0f, 0.4f}));
+  Detection half = detection_of(r0, 1, "chair");
+  int x_min = half.mask.width, x_max = -1;
+  for (int y = 0; y < half.mask.height; ++y)
+    for (int x = 0; x < half.mask.width; ++x)
+      if (half.mask.at(x, y)) x_min = std::min(x_min, x), x_max = std::max(x_max, x);
+  ASSERT_LT(x_min, x_max);
+  for (int y = 0; y < half.mask.height; ++y)
+    for (int x = (x_min + x_max) / 2; x < half.mask.width; ++x) half.mask.at(x, y) = 0;
+  EXPECT_EQ(step(r0, {half}).decisions[0].outcome, MatchOutcome::kCreated);
+  const auto r1 = render(shapes, look_at({0.5f, 0.1f, 1.2f}, {2.2f, 0.0f, 0.4f}));
+  EXPECT_EQ(step(r1, {detection_of(r1, 1, "chair")}).decisions[0].outcome, MatchOutcome::kCreated);
+  ASSERT_EQ(maps.objects().size(), 2u);
+  const Eigen::AlignedBox3f whole = maps.objects()[1]->extent();
+
+  const ObjectsUpdate fused = step(r1, {});
+  ASSERT_EQ(fused.delta.merged.size(), 1u);
+  EXPECT_EQ(fused.delta.merged[0], std::make_pair(uint32_t(2), uint32_t(1)));
+  ASSERT_EQ(maps.objects().size(), 1u);
+  EXPECT_EQ(maps.objects()[0]->id(), 1u);
+  EXPECT_TRUE(maps.objects()[0]->extent().contains(whole));
+  ASSERT_EQ(replayed.objects().size(), 1u);
+  expect_same_voxels(*maps.objects()[0], *replayed.objects()[0]);
+  // Nothing more to fuse; a later detection of the chair is not a third object (2 is gone).
+  const auto r2 = render(shapes, look_at({0.5f, -0.1f, 1.2f}, {2.2f, 0.0f, 0.4f}));
+  EXPECT_TRUE(step(r2, {}).delta.merged.empty());
+
+  // Two chairs 0.3 m apart, each detected: never fused.
+  ObjectMaps two(ObjectMapConfig{}, MatchingConfig{});
+  for (int i = 0; i < 8; ++i) {
+    const auto r =
+        render(shapes, look_at({0.4f, 0.35f + 0.1f * float(i - 4), 1.2f}, {2.2f, 0.35f, 0.4f}));
+    auto up = two.integrate(r.frame, {detection_of(r, 1, "chair"), detection_of(r, 2, "chair")},
+                            r.frame.depth);
+    ASSERT_TRUE(up.is_ok());
+    EXPECT_TRUE(up->delta.merged.empty()) << "frame " << i;
+  }
+  EXPECT_EQ(two.objects().size(), 2u);
+}
+
 }  // namespace
 }  // namespace semexp::pipeline

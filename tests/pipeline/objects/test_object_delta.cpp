@@ -135,6 +135,29 @@ TEST(ObjectDelta, CorruptOrMisfittingDeltasAreRejectedWithoutChange) {
   u.digest = delta_digest(u);
   EXPECT_EQ(ObjectMaps(ObjectMapConfig{}, MatchingConfig{}).apply_delta(u).code(),
             ErrorCode::kNotFound);
+  // Merges (format 2): of an unknown object, of an object into itself, or of one that also has
+  // an entry are rejected without change; every truncation of the bytes fails to parse.
+  auto merge = [&](uint32_t removed, uint32_t into) {
+    ObjectsDelta m;
+    m.version = b.version() + 1;
+    m.merged = {{removed, into}};
+    m.digest = delta_digest(m);
+    return m;
+  };
+  for (const auto& [removed, into] : {std::pair{7u, 1u}, std::pair{1u, 1u}, std::pair{1u, 9u}}) {
+    const Status st = b.apply_delta(merge(removed, into));
+    EXPECT_EQ(st.code(), ErrorCode::kCorrupt) << removed << " into " << into;
+    EXPECT_EQ(b.objects().size(), 2u);
+  }
+  const auto m_bytes = serialize_objects_delta(merge(2, 1));
+  ASSERT_EQ(m_bytes[4], 2);
+  for (size_t n = 0; n < m_bytes.size(); ++n)
+    EXPECT_FALSE(parse_objects_delta({m_bytes.begin(), m_bytes.begin() + long(n)}).is_ok()) << n;
+  auto parsed = parse_objects_delta(m_bytes);
+  ASSERT_TRUE(parsed.is_ok()) << parsed.status().message();
+  ASSERT_TRUE(b.apply_delta(*parsed).is_ok());
+  ASSERT_EQ(b.objects().size(), 1u);
+  EXPECT_EQ(b.objects()[0]->id(), 1u);
 }
 
 }  // namespace
