@@ -24,7 +24,9 @@ namespace fs = std::filesystem;
 struct DemoArgs {
   std::string output = "out/demo";
   std::string scene = "data/scenes/aws_small_house";
-  double max_time = 120.0;  // finds all 8 chairs with seed 1, about 2 minutes on 2 cores
+  // With seed 1: 7 of the 8 chairs (the flight does not reach the eighth, in the far west
+  // room, even in 180 s), about 2 minutes on 2 cores.
+  double max_time = 120.0;
   uint64_t seed = 1;
 };
 
