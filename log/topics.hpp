@@ -37,7 +37,7 @@ inline constexpr std::string_view kTopicPipelineEvents = "/pipeline/events";
 inline constexpr std::string_view kTopicRunEvents = "/run/events";
 
 // Metadata records.
-// "semexp.version": format_version ("1.0"), writer_version, build.
+// "semexp.version": format_version ("1.1"), writer_version, build.
 inline constexpr std::string_view kMetadataVersion = "semexp.version";
 // "semexp.run": the fields of semexp.RunInfo (config_yaml, seed, method, scene_name,
 // scene_sha256, ...), values as text.

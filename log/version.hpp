@@ -1,6 +1,6 @@
 #pragma once
 // The semexp log format version. The MCAP header profile names the major version
-// ("semexp/1"); the metadata record "semexp.version" holds the full version ("1.0"), the
+// ("semexp/1"); the metadata record "semexp.version" holds the full version ("1.1"), the
 // version of the semexp that wrote the log and its build.
 //
 // Compatibility rule: a minor version only adds (new channels, new fields, new metadata keys),
@@ -23,7 +23,8 @@ struct FormatVersion {
 };
 
 // What this build writes, and the newest major it reads.
-inline constexpr FormatVersion kFormatVersion{1, 0};
+// 1.1: objects deltas may fuse duplicate objects (SXOD format 2).
+inline constexpr FormatVersion kFormatVersion{1, 1};
 inline constexpr std::string_view kProfilePrefix = "semexp/";
 
 // "semexp/1".

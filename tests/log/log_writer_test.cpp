@@ -56,7 +56,7 @@ TEST_P(LogRoundTrip, EveryMessageTypeComesBackEqual) {
   auto reader = LogReader::open(path);
   ASSERT_TRUE(reader.is_ok()) << reader.status().message();
   EXPECT_EQ(reader->profile(), "semexp/1");
-  EXPECT_EQ(reader->format_version(), (FormatVersion{1, 0}));
+  EXPECT_EQ(reader->format_version(), kFormatVersion);
   EXPECT_EQ(reader->run_info().seed(), 42u);
   EXPECT_EQ(reader->run_info().config_yaml(), header.config_yaml);
   EXPECT_EQ(reader->run_info().scene_sha256(), header.scene_sha256);
@@ -158,7 +158,7 @@ TEST(LogWriter, MetadataAndAttachments) {
   std::vector<std::string> names;
   for (const auto& m : *metadata) names.push_back(m.name);
   EXPECT_EQ(names, (std::vector<std::string>{"semexp.version", "semexp.run", "extra"}));
-  EXPECT_EQ((*metadata)[0].metadata.at("format_version"), "1.0");
+  EXPECT_EQ((*metadata)[0].metadata.at("format_version"), kFormatVersion.to_string());
   auto attachments = reader->read_attachments();
   ASSERT_TRUE(attachments.is_ok());
   ASSERT_EQ(attachments->size(), 1u);

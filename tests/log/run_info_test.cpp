@@ -27,7 +27,7 @@ TEST(LogRunInfo, MetadataHasOneKeyPerFieldAndRoundTrips) {
                 d->field(i)->cpp_type() == pb::FieldDescriptor::CPPTYPE_UINT64);
   }
   EXPECT_EQ(m.at("seed"), "18446744073709551615");
-  EXPECT_EQ(m.at("format_version"), "1.0");
+  EXPECT_EQ(m.at("format_version"), kFormatVersion.to_string());
   auto back = parse_run_metadata(m);
   ASSERT_TRUE(back.is_ok());
   EXPECT_EQ(back->seed(), h.seed);

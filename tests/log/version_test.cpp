@@ -7,7 +7,7 @@ namespace {
 
 TEST(LogVersion, ProfileNamesTheMajorVersion) {
   EXPECT_EQ(profile_for(kFormatVersion), "semexp/1");
-  EXPECT_EQ(kFormatVersion.to_string(), "1.0");
+  EXPECT_EQ(kFormatVersion.to_string(), "1.1");
   auto v1 = parse_profile("run.mcap", "semexp/1");
   ASSERT_TRUE(v1.is_ok());
   EXPECT_EQ(*v1, 1u);
