@@ -37,6 +37,7 @@ class ObjectMaps {
  public:
   ObjectMaps(const ObjectMapConfig& map_config, const MatchingConfig& matching_config);
 
+  // First fuses duplicate objects (MatchingConfig::merge_inside_share; beyond the paper).
   // Paper IV-B1/IV-B2: renders every known object from the pose (occluded by
   // `background_depth`, planar depth of the first occupied background cell, 0 = none, or an
   // empty image for no background occlusion, and by each other); discards detections below
