@@ -8,7 +8,9 @@ namespace semexp::pipeline {
 
 namespace {
 constexpr uint8_t kMagic[4] = {'S', 'X', 'M', 'D'};
-constexpr uint8_t kFormat = 1;
+constexpr uint8_t kFormat = 1;        // no header
+constexpr uint8_t kFormatHeader = 2;  // a kind-specific header after group_shift
+constexpr uint64_t kMaxHeaderSize = 1024;
 constexpr uint32_t kMaxValueSize = 1024;
 
 struct Reader {
@@ -54,6 +56,7 @@ void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,
   group_shift_ = group_shift;
   keys_.clear();
   values_.clear();
+  header_.clear();
 }
 
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
@@ -69,11 +72,15 @@ std::vector<uint8_t> DeltaWriter::finish() {
   const size_t n = keys_.size();
   out.reserve(32 + n * (2 + value_size_));
   for (uint8_t b : kMagic) out.push_back(b);
-  out.push_back(kFormat);
+  out.push_back(header_.empty() ? kFormat : kFormatHeader);
   put_varint(out, kind_);
   put_varint(out, sequence_);
   put_varint(out, value_size_);
   put_varint(out, group_shift_);
+  if (!header_.empty()) {
+    put_varint(out, header_.size());
+    out.insert(out.end(), header_.begin(), header_.end());
+  }
   put_varint(out, n);
   const uint64_t low_mask = group_shift_ == 0 ? 0 : (~0ull >> (64 - group_shift_));
   // Groups: (gap of the high part, entry count).
@@ -109,6 +116,7 @@ std::vector<uint8_t> DeltaWriter::finish() {
     for (size_t i = 0; i < n; ++i) *dst++ = values_[i * value_size_ + b];
   keys_.clear();
   values_.clear();
+  header_.clear();
   return out;
 }
 
@@ -117,9 +125,10 @@ Result<DecodedDelta> decode_delta(std::span<const uint8_t> payload) {
     return corrupt(0, "payload of " + std::to_string(payload.size()) + " bytes is too short");
   if (std::memcmp(payload.data(), kMagic, 4) != 0)
     return corrupt(0, "bad magic (not a semexp map delta)");
-  if (payload[4] != kFormat)
-    return error(ErrorCode::kUnsupported, "map delta: format version " +
-                                              std::to_string(payload[4]) + " (this build reads 1)");
+  if (payload[4] != kFormat && payload[4] != kFormatHeader)
+    return error(
+        ErrorCode::kUnsupported,
+        "map delta: format version " + std::to_string(payload[4]) + " (this build reads 1 and 2)");
   Reader r{payload, 5};
   DecodedDelta d;
   uint64_t kind, seq, vsize, shift, count, n_groups;
@@ -128,6 +137,13 @@ Result<DecodedDelta> decode_delta(std::span<const uint8_t> payload) {
   if (!r.varint(vsize) || vsize == 0 || vsize > kMaxValueSize)
     return corrupt(r.pos, "bad value size");
   if (!r.varint(shift) || shift > 63) return corrupt(r.pos, "bad group shift");
+  if (payload[4] == kFormatHeader) {
+    uint64_t hsize;
+    if (!r.varint(hsize) || hsize == 0 || hsize > kMaxHeaderSize || hsize > payload.size() - r.pos)
+      return corrupt(r.pos, "bad header size");
+    d.header.assign(payload.begin() + long(r.pos), payload.begin() + long(r.pos + hsize));
+    r.pos += size_t(hsize);
+  }
   if (!r.varint(count)) return corrupt(r.pos, "bad entry count");
   // Each entry needs at least one key byte and value_size value bytes.
   size_t left = payload.size() - r.pos;

@@ -11,10 +11,10 @@
 // within their group, so block and cell numbers land in separate, regular streams.
 //
 // Payload layout (all integers LEB128 varints unless stated):
-//   "SXMD" magic (4 bytes), format version (1 byte = 1), kind, sequence, value_size,
-//   group_shift, count, groups, per group (high-part gap, entry count), per entry the low part
-//   (first of a group: absolute; then gap to the previous), count * value_size value bytes as
-//   planes.
+//   "SXMD" magic (4 bytes), format version (1 byte: 1, or 2 with a header), kind, sequence,
+//   value_size, group_shift, [format 2: header size, header bytes], count, groups, per group
+//   (high-part gap, entry count), per entry the low part (first of a group: absolute; then gap to
+//   the previous), count * value_size value bytes as planes.
 
 #include <cstdint>
 #include <span>
@@ -40,6 +40,8 @@ class DeltaWriter {
   // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
   void add(uint64_t key, const uint8_t* value);
   size_t entries() const { return keys_.size(); }
+  // Bytes of a kind-specific header (1 to 1024 bytes; format 2), or none (format 1).
+  void set_header(std::vector<uint8_t> header) { header_ = std::move(header); }
   // The payload; the writer is empty afterwards.
   std::vector<uint8_t> finish();
 
@@ -50,6 +52,7 @@ class DeltaWriter {
   uint32_t group_shift_;
   std::vector<uint64_t> keys_;
   std::vector<uint8_t> values_;
+  std::vector<uint8_t> header_;
   std::vector<std::pair<uint64_t, uint64_t>> groups_;  // finish()'s scratch
 };
 
@@ -59,6 +62,7 @@ struct DecodedDelta {
   uint64_t sequence = 0;
   uint32_t value_size = 0;
   uint32_t group_shift = 0;
+  std::vector<uint8_t> header;  // format 2 only
   std::vector<uint64_t> keys;
   std::vector<uint8_t> values;
   const uint8_t* value(size_t i) const { return values.data() + i * value_size; }

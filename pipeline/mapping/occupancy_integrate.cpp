@@ -46,48 +46,100 @@ uint8_t zigzag8(uint8_t d) {
 }
 uint8_t unzigzag8(uint8_t z) { return uint8_t((z >> 1) ^ uint8_t(-(z & 1))); }
 
-// Kind 3: the first range of a voxel hit for the first time is coded against the range of the
-// previous voxel entry that had one (`pred`, 0 at the start of a delta; neighbours in key order
-// lie side by side), not against "never observed". The code decides which, and the decoder
-// knows the code first.
-uint16_t dist_reference(const Voxel& old, uint16_t code_change, uint16_t pred) {
-  return old.dist == kNoDist && int16_t(code_change) > 0 ? pred : old.dist;
-}
+// The reference a voxel entry's range is coded against.
+//  - Kind 2: its old range.
+//  - Kind 3: a voxel hit for the first time (old range "never", code up) against the range of
+//    the previous voxel entry that had one (`pred`, 0 at the start of a delta: neighbours in key
+//    order lie side by side).
+//  - Kind 4: a voxel hit this frame (code up, or unchanged at the clamp) against the smaller of
+//    its old range and its centre's range from the frame's camera, `camera`: that is what the
+//    update stores, up to rounding (the encoder measured the range in the camera frame).
+// Otherwise (a miss) its old range. The code decides which, and the decoder knows the code first.
+struct RangeCoding {
+  uint32_t kind = kBackgroundDeltaKind;
+  uint16_t pred = 0;
+  Eigen::Vector3f camera = Eigen::Vector3f::Zero();
+  float res = 0.0f;
+  // Kind 4 also predicts the weight: a hit (code up, or unchanged at the clamp when misses
+  // never keep a range) of a frame with colour adds one, up to the cap.
+  bool colour = false;
+  bool free_space_distance = false;
+  int max_weight = 0;
+
+  int weight_step(const Voxel& old, uint16_t code_change) const {
+    if (kind != kBackgroundDeltaKind || !colour) return 0;
+    const int16_t c = int16_t(code_change);
+    const bool hit = c > 0 || (c == 0 && !free_space_distance);
+    return hit && old.weight() < max_weight ? 1 : 0;
+  }
+
+  uint16_t reference(const Voxel& old, uint16_t code_change, uint64_t key) const {
+    const bool up = int16_t(code_change) > 0;
+    if (kind == kBackgroundDeltaKindWeight && up && old.dist == kNoDist) return pred;
+    if (kind == kBackgroundDeltaKind && int16_t(code_change) >= 0) {
+      const int vi = int(key & 1023) - 512;
+      const Eigen::Vector3i v = block_from_morton(key >> 10) * kBlockSide +
+                                Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
+      const Eigen::Vector3f centre = (v.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * res;
+      return std::min(old.dist, quantise_dist((centre - camera).norm()));
+    }
+    return old.dist;
+  }
+  void seen(uint16_t dist) {
+    if (dist != kNoDist) pred = dist;
+  }
+};
+
+// A voxel entry (`key`) relative to the voxel's old value.
 void serialise_relative(const Voxel& v, const Voxel& old, int16_t min_q, int16_t step,
-                        uint16_t& pred, uint8_t out[8]) {
+                        RangeCoding& rc, uint64_t key, uint8_t out[8]) {
   uint8_t a[8], b[8];
   serialise(v, min_q, step, a);
   serialise(old, min_q, step, b);
   const uint16_t change = uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8));
   const uint16_t code = zigzag16(change);
-  const uint16_t dist = zigzag16(uint16_t(v.dist - dist_reference(old, change, pred)));
-  if (v.dist != kNoDist) pred = v.dist;
+  const uint16_t dist = zigzag16(uint16_t(v.dist - rc.reference(old, change, key)));
+  rc.seen(v.dist);
   out[0] = uint8_t(code);
   out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(dist);
   out[3] = uint8_t(dist >> 8);
   for (int i = 4; i < 7; ++i) out[i] = zigzag8(uint8_t(a[i] - b[i]));
-  // Every updated voxel is observed (kind 3): the meta byte carries the weight change alone, so
-  // a voxel seen for the first time codes like one seen again.
-  out[7] = zigzag8(uint8_t(v.weight() - old.weight()));
+  // Every updated voxel is observed (kind 3 on): the meta byte carries the weight change alone,
+  // so a voxel seen for the first time codes like one seen again.
+  out[7] = zigzag8(uint8_t(v.weight() - old.weight() - rc.weight_step(old, change)));
 }
-// The inverse, given the old value; for kind 2 (`kind3` false) the range is relative to the old
-// one and the meta byte is the difference of the whole byte.
-void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step, bool kind3,
-                  uint16_t& pred, uint8_t out[8]) {
+// The inverse, given the old value; for kind 2 the meta byte is the difference of the whole
+// byte.
+void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step,
+                  RangeCoding& rc, uint64_t key, uint8_t out[8]) {
   uint8_t b[8];
   serialise(old, min_q, step, b);
   const uint16_t change = unzigzag16(uint16_t(in[0] | in[1] << 8));
   const uint16_t code = uint16_t((b[0] | b[1] << 8) + change);
-  const uint16_t ref = kind3 ? dist_reference(old, change, pred) : old.dist;
-  const uint16_t dist = uint16_t(ref + unzigzag16(uint16_t(in[2] | in[3] << 8)));
-  if (dist != kNoDist) pred = dist;
+  const uint16_t dist =
+      uint16_t(rc.reference(old, change, key) + unzigzag16(uint16_t(in[2] | in[3] << 8)));
+  rc.seen(dist);
   out[0] = uint8_t(code);
   out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(dist);
   out[3] = uint8_t(dist >> 8);
   for (int i = 4; i < 8; ++i) out[i] = uint8_t(b[i] + unzigzag8(in[i]));
-  if (kind3) out[7] = uint8_t(kObservedBit | ((old.weight() + unzigzag8(in[7])) & 0x7f));
+  if (rc.kind != kBackgroundDeltaKindRelative)
+    out[7] = uint8_t(kObservedBit |
+                     ((old.weight() + rc.weight_step(old, change) + unzigzag8(in[7])) & 0x7f));
+}
+// Kind 4's header: the camera position, three float32 little endian, then a flags byte (bit 0:
+// the frame had colour).
+std::vector<uint8_t> camera_header(const Eigen::Vector3f& c, bool colour) {
+  std::vector<uint8_t> h(13);
+  h[12] = colour ? 1 : 0;
+  for (int a = 0; a < 3; ++a) {
+    uint32_t u;
+    std::memcpy(&u, &c[a], 4);
+    for (int k = 0; k < 4; ++k) h[size_t(4 * a + k)] = uint8_t(u >> (8 * k));
+  }
+  return h;
 }
 // Returns false when the log-odds code is outside [min_q, max_q].
 bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
@@ -287,21 +339,35 @@ void OccupancyMap::Impl::update_frontiers() {
   }
 }
 
-BackgroundDelta OccupancyMap::Impl::write_delta() {
+BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W, bool colour) {
   std::sort(groups.begin(), groups.end(),
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
   DeltaWriter& w = delta_writer;
   w.reset(kBackgroundDeltaKind, version, 8, 10);
   BackgroundDelta out;
   uint8_t buf[8];
+  // Coarse blocks and uniform cubes are absolute; kind 4 codes their range plus one and their
+  // meta byte with the observed bit flipped, so that free space ("never" hit, observed, weight 0)
+  // codes as zeros like its usual log-odds code.
   auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
     serialise(v, min_q, lo_step, buf);
+    const uint16_t dist = uint16_t(v.dist + 1);
+    buf[2] = uint8_t(dist);
+    buf[3] = uint8_t(dist >> 8);
+    buf[7] ^= kObservedBit;  // and an observed meta byte of weight 0 as 0
     w.add(morton << 10 | sub, buf);
   };
-  uint16_t pred = 0;  // the last range of a voxel entry (serialise_relative)
+  RangeCoding rc;
+  rc.camera = camera_W;
+  rc.res = res;
+  rc.colour = colour;
+  rc.free_space_distance = config.free_space_distance;
+  rc.max_weight = config.colour_max_weight;
+  w.set_header(camera_header(camera_W, colour));
   auto put_relative = [&](uint64_t morton, unsigned sub, const Voxel& v, const Voxel& old) {
-    serialise_relative(v, old, min_q, lo_step, pred, buf);
-    w.add(morton << 10 | sub, buf);
+    const uint64_t key = morton << 10 | sub;
+    serialise_relative(v, old, min_q, lo_step, rc, key, buf);
+    w.add(key, buf);
   };
   std::array<Voxel, kBlockVoxels> olds;
   // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
@@ -428,7 +494,7 @@ BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& cent
         }
   }
   m.update_frontiers();
-  return m.write_delta();
+  return m.write_delta(centre_W.allFinite() ? centre_W : Eigen::Vector3f::Zero(), false);
 }
 
 Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
@@ -472,7 +538,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   ++m.version;
   if (reach_max <= 0.0f) {
     m.update_frontiers();
-    return m.write_delta();
+    return m.write_delta(t_WC, rgb != nullptr);
   }
   Pyramid& pyr = m.pyramid;
   pyr.build(near, reach, W, H);
@@ -487,7 +553,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   if (m.bounded) box = box.intersection(m.bounds);
   if (box.isEmpty()) {
     m.update_frontiers();
-    return m.write_delta();
+    return m.write_delta(t_WC, rgb != nullptr);
   }
   constexpr int kRoot = 8;  // root nodes of 8^3 blocks
   auto floor_div = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
@@ -707,7 +773,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         visit(visit, Eigen::Vector3i(rx, ry, rz) * kRoot, kRoot);
 
   m.update_frontiers();
-  return m.write_delta();
+  return m.write_delta(t_WC, rgb != nullptr);
 }
 
 Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
@@ -715,8 +781,7 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
   Result<DecodedDelta> dec = decode_delta(payload);
   if (!dec) return dec.status();
   const DecodedDelta& d = *dec;
-  if (d.kind != kBackgroundDeltaKind && d.kind != kBackgroundDeltaKindRelative &&
-      d.kind != kBackgroundDeltaKindAbsolute)
+  if (d.kind < kBackgroundDeltaKindAbsolute || d.kind > kBackgroundDeltaKind)
     return error(ErrorCode::kBadInput, "background delta: kind " + std::to_string(d.kind) +
                                            " is not a background map delta (" +
                                            std::to_string(kBackgroundDeltaKindAbsolute) + " to " +
@@ -730,8 +795,25 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
                                            std::to_string(m.version) + " (expected " +
                                            std::to_string(m.version + 1) + ")");
   const bool relative = d.kind != kBackgroundDeltaKindAbsolute;
-  const bool kind3 = d.kind == kBackgroundDeltaKind;
-  uint16_t pred = 0;  // kind 3: the last range of a voxel entry
+  RangeCoding rc;
+  rc.kind = d.kind;
+  rc.res = m.res;
+  if (d.kind == kBackgroundDeltaKind) {
+    if (d.header.size() != 13 || d.header[12] > 1)
+      return error(ErrorCode::kCorrupt, "background delta: kind " + std::to_string(d.kind) +
+                                            " needs a 13-byte camera header, got " +
+                                            std::to_string(d.header.size()) + " bytes");
+    rc.colour = d.header[12] == 1;
+    rc.free_space_distance = m.config.free_space_distance;
+    rc.max_weight = m.config.colour_max_weight;
+    for (int a = 0; a < 3; ++a) {
+      uint32_t u = 0;
+      for (int k = 0; k < 4; ++k) u |= uint32_t(d.header[size_t(4 * a + k)]) << (8 * k);
+      std::memcpy(&rc.camera[a], &u, 4);
+    }
+    if (!rc.camera.allFinite())
+      return error(ErrorCode::kCorrupt, "background delta: camera position is not finite");
+  }
   // Check everything (and resolve relative entries against the map as it is) before changing
   // the map.
   std::vector<Voxel> values(d.keys.size());
@@ -748,7 +830,14 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       const int vi = int(sub - 512);
       const Eigen::Vector3i bk = block_from_morton(d.keys[i] >> 10);
       const Eigen::Vector3i key = bk * 8 + Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
-      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, kind3, pred, abs_bytes);
+      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, rc, d.keys[i], abs_bytes);
+      bytes = abs_bytes;
+    } else if (d.kind == kBackgroundDeltaKind) {
+      std::memcpy(abs_bytes, bytes, 8);
+      const uint16_t dist = uint16_t((abs_bytes[2] | abs_bytes[3] << 8) - 1);
+      abs_bytes[2] = uint8_t(dist);
+      abs_bytes[3] = uint8_t(dist >> 8);
+      abs_bytes[7] ^= kObservedBit;
       bytes = abs_bytes;
     }
     Voxel& v = values[i];

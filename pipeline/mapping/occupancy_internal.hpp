@@ -368,7 +368,9 @@ struct OccupancyMap::Impl {
   void finish_coarse_edit(uint32_t bi, const Voxel& old);
   void refresh_masks(uint32_t bi);
   void update_frontiers();
-  BackgroundDelta write_delta();
+  // The delta of the changes since the last one; `camera_W` is the position ranges were
+  // measured from and `colour` whether the frame had colour (kind 4's header).
+  BackgroundDelta write_delta(const Eigen::Vector3f& camera_W, bool colour);
   bool apply_update(Voxel& v, int16_t delta, uint16_t dist, const Rgb8* colour) const;
 };
 

@@ -100,8 +100,11 @@ struct OccupancyMapConfig {
 // little further every frame then gives the same few bytes for every voxel, which compresses to
 // almost nothing. A delta therefore applies to the map version it was made from, which
 // apply_delta checks. Kind 3 codes a voxel's meta byte as its weight change alone (an updated
-// voxel is always observed); kinds 1 (every entry absolute) and 2 (the meta byte's difference)
-// are still applied.
+// voxel is always observed). Kind 4 (map_delta format 2) adds a header, the camera position of
+// the frame (3 float32), and codes the range of a voxel hit this frame against its range from
+// that position, which a changed range is up to rounding: the decoder computes the same
+// prediction. Kinds 1 (every entry absolute), 2 (the meta byte's difference) and 3 (a first
+// range against the previous entry's) are still applied.
 struct BackgroundDelta {
   std::vector<uint8_t> payload;
   uint64_t digest = 0;
@@ -111,7 +114,8 @@ struct BackgroundDelta {
 
 constexpr uint32_t kBackgroundDeltaKindAbsolute = 1;
 constexpr uint32_t kBackgroundDeltaKindRelative = 2;
-constexpr uint32_t kBackgroundDeltaKind = 3;
+constexpr uint32_t kBackgroundDeltaKindWeight = 3;
+constexpr uint32_t kBackgroundDeltaKind = 4;
 
 // A stored cell of the map: a voxel (level 0) or a coarse block (level 3, size 8 r).
 struct Leaf {

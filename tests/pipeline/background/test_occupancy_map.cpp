@@ -341,8 +341,8 @@ TEST(OccupancyMap, SameInputsSameDeltaBytesAndReplayRebuildsTheMap) {
   EXPECT_EQ(replay.version(), a.version());
 }
 
-// Logs written before kind 3 hold kind 2 deltas: the same first hit of one voxel (log-odds
-// 0.85, range 2.50 m, no colour) in both codings gives the same map.
+// Logs written before kinds 3 and 4 hold kind 2 or 3 deltas: the same first hit of one voxel
+// (log-odds 0.85, range 2.50 m, no colour) in both codings gives the same map.
 TEST(OccupancyMap, OlderDeltaKindsStillApply) {
   const uint64_t key = occupancy_detail::block_morton(0, 0, 0) << 10 | 512;  // voxel (0, 0, 0)
   // code +17 steps (zigzag 34); range: kind 2 against "never" (250 - 65535 = 251 mod 2^16,
@@ -351,8 +351,8 @@ TEST(OccupancyMap, OlderDeltaKindsStillApply) {
   const uint8_t kind2[8] = {34, 0, 0xF6, 0x01, 0, 0, 0, 255};
   const uint8_t kind3[8] = {34, 0, 0xF4, 0x01, 0, 0, 0, 0};
   const Eigen::Vector3f p(0.02f, 0.02f, 0.02f);
-  for (const auto& [kind, value] :
-       {std::pair{kBackgroundDeltaKindRelative, kind2}, std::pair{kBackgroundDeltaKind, kind3}}) {
+  for (const auto& [kind, value] : {std::pair{kBackgroundDeltaKindRelative, kind2},
+                                    std::pair{kBackgroundDeltaKindWeight, kind3}}) {
     DeltaWriter w(kind, 1, 8, 10);
     w.add(key, value);
     OccupancyMap map{OccupancyMapConfig{}};
@@ -361,6 +361,14 @@ TEST(OccupancyMap, OlderDeltaKindsStillApply) {
     EXPECT_NEAR(map.log_odds(p), 0.85f, 1e-6f) << "kind " << kind;
     EXPECT_NEAR(map.min_observed_distance(p), 2.5f, 1e-6f) << "kind " << kind;
   }
+  // Kind 4 codes ranges against the camera position in its header: without one, it is refused.
+  DeltaWriter w(kBackgroundDeltaKind, 1, 8, 10);
+  w.add(key, kind3);
+  OccupancyMap map{OccupancyMapConfig{}};
+  const Status st = map.apply_delta(w.finish());
+  EXPECT_EQ(st.code(), ErrorCode::kCorrupt);
+  EXPECT_NE(st.message().find("camera header"), std::string::npos) << st.message();
+  EXPECT_EQ(map.version(), 0u);
 }
 
 TEST(OccupancyMap, ClampedValuesReobservedGiveEmptyDeltas) {
