@@ -10,6 +10,13 @@ if(SEMEXP_WERROR)
   list(APPEND SEMEXP_WARNINGS -Werror)
 endif()
 
+# Floating point is never contracted (a * b + c fused into one FMA where the target has one):
+# the pipeline's outputs are compared bit for bit between runs and between the encoder and the
+# decoder of a delta, and must not depend on whether a build enables FMA (-march=native).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-ffp-contract=off)
+endif()
+
 if(SEMEXP_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -1,7 +1,8 @@
 #pragma once
 // Four voxels projected at once, for the integration loops of the background and object maps.
 // GCC vector extensions (SSE2 on x86-64, plain code elsewhere) in exact single precision, the
-// same arithmetic as a scalar loop, so results do not depend on the machine.
+// same arithmetic as a scalar loop (the build never contracts it into FMAs), so results do not
+// depend on the machine.
 
 #include <cstdint>
 
