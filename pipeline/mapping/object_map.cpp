@@ -359,9 +359,10 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
               project4(r3, sx, float(4 * half), cam.fx, cam.fy, cam.cx, cam.cy, 1e-4f);
           const V4f fu = q.u + 0.5f, fv = q.v + 0.5f;
           const V4i in = q.front & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
-          const V4i pix = in ? __builtin_convertvector(fv, V4i) * int32_t(labels.width) +
-                                   __builtin_convertvector(fu, V4i)
-                             : V4i{} - 1;
+          // Converted only inside the box (elsewhere 0): no conversion or index overflows.
+          const V4i iu = __builtin_convertvector(in ? fu : V4f{}, V4i);
+          const V4i iv = __builtin_convertvector(in ? fv : V4f{}, V4i);
+          const V4i pix = in ? iv * int32_t(labels.width) + iu : V4i{} - 1;
           const size_t at = size_t(8 * zy + 4 * half);
           std::memcpy(pixel.data() + at, &pix, sizeof pix);
           std::memcpy(px.data() + at, &q.x, sizeof q.x);

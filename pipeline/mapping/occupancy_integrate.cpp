@@ -596,9 +596,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         for (int half = 0; half < 2; ++half) {
           const Projected4 q = project4(r3, sx, float(4 * half), fx, fy, cx, cy, 1e-4f);
           const V4i in = (q.u > -0.5f) & (q.u < u_max) & (q.v > -0.5f) & (q.v < v_max);
-          const V4i ix = __builtin_convertvector(q.u + 0.5f, V4i);
-          const V4i iy = __builtin_convertvector(q.v + 0.5f, V4i);
-          const V4i pix = (q.front & in) ? iy * W + ix : V4i{} - 1;
+          const V4i ok = q.front & in;
+          // Converted only where inside the image (elsewhere 0): no conversion or index
+          // arithmetic overflows.
+          const V4i ix = __builtin_convertvector(ok ? q.u + 0.5f : V4f{}, V4i);
+          const V4i iy = __builtin_convertvector(ok ? q.v + 0.5f : V4f{}, V4i);
+          const V4i pix = ok ? iy * W + ix : V4i{} - 1;
           cut_any |= q.front & ~in;
           std::memcpy(pixel.data() + 8 * zy + 4 * half, &pix, sizeof pix);
           std::memcpy(depth_z.data() + 8 * zy + 4 * half, &q.z, sizeof q.z);
