@@ -185,25 +185,23 @@ ObjectMap::Block& ObjectMap::allocate(const Eigen::Vector3i& b) {
   const uint64_t key = object_block_key(b);
   // find first: emplace would build (allocate) a node before finding the key is there.
   if (auto found = index_.find(key); found != index_.end()) return *blocks_[found->second];
-  auto [it, inserted] = index_.emplace(key, uint32_t(blocks_.size()));
-  if (inserted) {
-    auto blk = std::make_unique<Block>();
-    blk->coord = b;
-    for (int n = 0; n < 6; ++n) {
-      Eigen::Vector3i c = b;
-      c[n / 2] += n % 2 ? 1 : -1;
-      auto o = index_.find(object_block_key(c));
-      if (o == index_.end()) continue;
-      Block* other = blocks_[o->second].get();
-      blk->neighbours[size_t(n)] = other;
-      other->neighbours[size_t(n ^ 1)] = blk.get();
-    }
-    blocks_.push_back(std::move(blk));
-    const float block_m = resolution_ * kBlockSize;
-    bounds_.extend(b.cast<float>() * block_m);
-    bounds_.extend((b + Eigen::Vector3i::Ones()).cast<float>() * block_m);
+  index_.emplace(key, uint32_t(blocks_.size()));
+  auto blk = std::make_unique<Block>();
+  blk->coord = b;
+  for (int n = 0; n < 6; ++n) {
+    Eigen::Vector3i c = b;
+    c[n / 2] += n % 2 ? 1 : -1;
+    auto o = index_.find(object_block_key(c));
+    if (o == index_.end()) continue;
+    Block* other = blocks_[o->second].get();
+    blk->neighbours[size_t(n)] = other;
+    other->neighbours[size_t(n ^ 1)] = blk.get();
   }
-  return *blocks_[it->second];
+  blocks_.push_back(std::move(blk));
+  const float block_m = resolution_ * kBlockSize;
+  bounds_.extend(b.cast<float>() * block_m);
+  bounds_.extend((b + Eigen::Vector3i::Ones()).cast<float>() * block_m);
+  return *blocks_.back();
 }
 
 void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t>& labels, int x0,
