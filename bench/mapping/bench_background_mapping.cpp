@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "common/fnv1a.hpp"
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
 #include "pipeline/mapping/occupancy_map.hpp"
@@ -28,9 +29,9 @@ using namespace semexp::pipeline;
 namespace {
 
 double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
 }
 
 size_t zstd1(const void* data, size_t n) {
@@ -83,6 +84,8 @@ int main(int argc, char** argv) {
   OccupancyMap map(cfg);
   (void)map.initialise_free_sphere(frames[0].T_WC.translation(), cfg.initial_free_radius);
   std::vector<double> t_ours, delta_z, depth_z, delta_raw;
+  // All delta payloads in one digest: an optimisation must leave it as it is.
+  uint64_t payloads_digest = semexp::kFnv1a64Offset;
   // --analyse: classify each delta entry against the map before it (replayed alongside).
   OccupancyMap before(cfg);
   double z_keys = 0, z_planes[8] = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -172,6 +175,7 @@ int main(int argc, char** argv) {
       for (int b = 0; b < 8; ++b) z_planes[b] += double(zstd1(planes[b].data(), planes[b].size()));
     }
     delta_raw.push_back(double(d->payload.size()));
+    payloads_digest = semexp::fnv1a64_words(d->payload.data(), d->payload.size(), payloads_digest);
     delta_z.push_back(double(zstd1(d->payload.data(), d->payload.size())));
     std::vector<uint16_t> d16(f.depth.data.size());
     for (size_t i = 0; i < d16.size(); ++i)
@@ -218,6 +222,8 @@ int main(int argc, char** argv) {
       "delta: mean %.0f B raw, %.0f B zstd-1 per frame; depth image zstd-1: %.0f B; ratio %.2f "
       "(target <= 1)\n",
       mean(delta_raw), mean(delta_z), mean(depth_z), mean(delta_z) / mean(depth_z));
+  std::printf("digest of all delta payloads %016llx\n",
+              static_cast<unsigned long long>(payloads_digest));
   std::printf(
       "map: %zu blocks (%zu fine), %.1f MB; %zu frontier voxels (extraction %.2f ms); explored "
       "%.1f m^3\n",

@@ -62,15 +62,14 @@ void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   assert(keys_.empty() || key > keys_.back());
   keys_.push_back(key);
-  const size_t at = values_.size();
-  values_.resize(at + value_size_);
-  std::memcpy(values_.data() + at, value, value_size_);
+  values_.insert(values_.end(), value, value + value_size_);
 }
 
 std::vector<uint8_t> DeltaWriter::finish() {
   std::vector<uint8_t> out;
   const size_t n = keys_.size();
-  out.reserve(32 + n * (2 + value_size_));
+  // Untouched capacity costs nothing; the buffer is cut to its size at the end.
+  out.reserve(64 + header_.size() + (20 + 10 + value_size_) * n);
   for (uint8_t b : kMagic) out.push_back(b);
   out.push_back(header_.empty() ? kFormat : kFormatHeader);
   put_varint(out, kind_);
@@ -94,10 +93,25 @@ std::vector<uint8_t> DeltaWriter::finish() {
       ++groups.back().second;
   }
   put_varint(out, groups.size());
+  // The varints straight into a buffer sized for the longest (a group's gap and count up to 10
+  // bytes each, a key's low part as long as the largest), cut to size after. Tight, since every
+  // page of a fresh buffer costs a fault.
+  size_t low_bytes = 1;
+  for (uint64_t v = low_mask; v >= 0x80; v >>= 7) ++low_bytes;
+  const size_t head = out.size();
+  out.resize(head + 20 * groups.size() + low_bytes * n + n * value_size_);
+  uint8_t* p = out.data() + head;
+  auto varint = [&p](uint64_t v) {
+    while (v >= 0x80) {
+      *p++ = uint8_t(v) | 0x80;
+      v >>= 7;
+    }
+    *p++ = uint8_t(v);
+  };
   uint64_t prev_hi = 0;
   for (const auto& [hi, cnt] : groups) {
-    put_varint(out, hi - prev_hi);
-    put_varint(out, cnt);
+    varint(hi - prev_hi);
+    varint(cnt);
     prev_hi = hi;
   }
   size_t at = 0;
@@ -105,15 +119,15 @@ std::vector<uint8_t> DeltaWriter::finish() {
     uint64_t prev_lo = 0;
     for (uint64_t j = 0; j < cnt; ++j, ++at) {
       const uint64_t lo = keys_[at] & low_mask;
-      put_varint(out, j == 0 ? lo : lo - prev_lo);
+      varint(j == 0 ? lo : lo - prev_lo);
       prev_lo = lo;
     }
   }
-  const size_t base = out.size();
-  out.resize(base + n * value_size_);
-  uint8_t* dst = out.data() + base;
+  // The values as planes: byte b of every value, then byte b + 1.
+  uint8_t* dst = p;
   for (uint32_t b = 0; b < value_size_; ++b)
     for (size_t i = 0; i < n; ++i) *dst++ = values_[i * value_size_ + b];
+  out.resize(size_t(dst - out.data()));
   keys_.clear();
   values_.clear();
   header_.clear();

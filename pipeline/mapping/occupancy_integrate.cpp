@@ -22,8 +22,22 @@ int16_t quantise_lo(float v) { return int16_t(std::lround(v / kLogOddsScale)); }
 
 // Delta value layout: log-odds as its step index above the clamping minimum (small numbers:
 // the high byte is almost always 0), range, colour, meta.
-void serialise(const Voxel& v, int16_t min_q, int16_t step, uint8_t out[8]) {
-  const uint16_t code = uint16_t((int(v.lo) - int(min_q)) / int(step));
+// The log-odds code k of lo = min_q + k step. A map holds lo >= min_q, so the division is a
+// multiplication by a 48-bit reciprocal, exact (and without overflow) for 0 <= lo - min_q < 2^16,
+// which two int16 values always give; anything else divides.
+struct LoCode {
+  int16_t min_q, step;
+  uint64_t magic;
+  LoCode(int16_t min_q_, int16_t step_)
+      : min_q(min_q_), step(step_), magic((uint64_t(1) << 48) / uint64_t(step_) + 1) {}
+  uint16_t operator()(int16_t lo) const {
+    const int n = int(lo) - int(min_q);
+    return uint16_t(n >= 0 && n < (1 << 16) ? int((uint64_t(n) * magic) >> 48) : n / int(step));
+  }
+};
+
+void serialise(const Voxel& v, const LoCode& lc, uint8_t out[8]) {
+  const uint16_t code = lc(v.lo);
   out[0] = uint8_t(code);
   out[1] = uint8_t(code >> 8);
   out[2] = uint8_t(v.dist);
@@ -73,13 +87,20 @@ struct RangeCoding {
     return hit && old.weight() < max_weight ? 1 : 0;
   }
 
+  mutable uint64_t block_morton = ~uint64_t(0);
+  mutable Eigen::Vector3i block_voxel = Eigen::Vector3i::Zero();
+
   uint16_t reference(const Voxel& old, uint16_t code_change, uint64_t key) const {
     const bool up = int16_t(code_change) > 0;
     if (kind == kBackgroundDeltaKindWeight && up && old.dist == kNoDist) return pred;
     if (kind == kBackgroundDeltaKind && int16_t(code_change) >= 0) {
       const int vi = int(key & 1023) - 512;
-      const Eigen::Vector3i v = block_from_morton(key >> 10) * kBlockSide +
-                                Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
+      // Entries come block by block: the block's coordinates are decoded once.
+      if (key >> 10 != block_morton) {
+        block_morton = key >> 10;
+        block_voxel = block_from_morton(block_morton) * kBlockSide;
+      }
+      const Eigen::Vector3i v = block_voxel + Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
       const Eigen::Vector3f centre = (v.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * res;
       return std::min(old.dist, quantise_dist((centre - camera).norm()));
     }
@@ -91,11 +112,11 @@ struct RangeCoding {
 };
 
 // A voxel entry (`key`) relative to the voxel's old value.
-void serialise_relative(const Voxel& v, const Voxel& old, int16_t min_q, int16_t step,
-                        RangeCoding& rc, uint64_t key, uint8_t out[8]) {
+void serialise_relative(const Voxel& v, const Voxel& old, const LoCode& lc, RangeCoding& rc,
+                        uint64_t key, uint8_t out[8]) {
   uint8_t a[8], b[8];
-  serialise(v, min_q, step, a);
-  serialise(old, min_q, step, b);
+  serialise(v, lc, a);
+  serialise(old, lc, b);
   const uint16_t change = uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8));
   const uint16_t code = zigzag16(change);
   const uint16_t dist = zigzag16(uint16_t(v.dist - rc.reference(old, change, key)));
@@ -111,10 +132,10 @@ void serialise_relative(const Voxel& v, const Voxel& old, int16_t min_q, int16_t
 }
 // The inverse, given the old value; for kind 2 the meta byte is the difference of the whole
 // byte.
-void add_relative(const uint8_t in[8], const Voxel& old, int16_t min_q, int16_t step,
-                  RangeCoding& rc, uint64_t key, uint8_t out[8]) {
+void add_relative(const uint8_t in[8], const Voxel& old, const LoCode& lc, RangeCoding& rc,
+                  uint64_t key, uint8_t out[8]) {
   uint8_t b[8];
-  serialise(old, min_q, step, b);
+  serialise(old, lc, b);
   const uint16_t change = unzigzag16(uint16_t(in[0] | in[1] << 8));
   const uint16_t code = uint16_t((b[0] | b[1] << 8) + change);
   const uint16_t dist =
@@ -200,15 +221,28 @@ inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t d
   v.dist = std::min(v.dist, dist);
   uint8_t w = v.weight();
   if (colour) {
-    // Weighted running average with the hit count as weight (integer, round to nearest).
+    // Weighted running average with the hit count as weight (integer, round to nearest). The
+    // division by n <= 128 is a multiplication by ceil(2^32 / n): exact for numerators below
+    // 2^15 (255 * 127 + 255 + 64 at most), since the error term a e / 2^32 < 1 / n.
+    static constexpr auto kReciprocal = [] {
+      std::array<uint64_t, 129> r{};
+      for (uint64_t n = 1; n < r.size(); ++n) r[n] = (uint64_t(1) << 32) / n + 1;
+      return r;
+    }();
     const int n = w + 1;
-    v.rgb.r = uint8_t((int(v.rgb.r) * w + colour->r + n / 2) / n);
-    v.rgb.g = uint8_t((int(v.rgb.g) * w + colour->g + n / 2) / n);
-    v.rgb.b = uint8_t((int(v.rgb.b) * w + colour->b + n / 2) / n);
+    const uint64_t m = kReciprocal[size_t(n)];
+    auto avg = [&](uint8_t old_c, uint8_t c) {
+      return uint8_t((uint64_t(int(old_c) * w + c + n / 2) * m) >> 32);
+    };
+    v.rgb.r = avg(v.rgb.r, colour->r);
+    v.rgb.g = avg(v.rgb.g, colour->g);
+    v.rgb.b = avg(v.rgb.b, colour->b);
     w = uint8_t(std::min(n, config.colour_max_weight));
   }
   v.meta = uint8_t(kObservedBit | w);
-  return !(v == old);
+  // Field by field: the fields were just stored one by one, and one 64-bit load of them would
+  // wait for the stores to retire instead of taking their values.
+  return v.lo != old.lo || v.dist != old.dist || !(v.rgb == old.rgb) || v.meta != old.meta;
 }
 
 void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
@@ -344,13 +378,14 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
   DeltaWriter& w = delta_writer;
   w.reset(kBackgroundDeltaKind, version, 8, 10);
+  const LoCode lc(min_q, lo_step);
   BackgroundDelta out;
   uint8_t buf[8];
   // Coarse blocks and uniform cubes are absolute; kind 4 codes their range plus one and their
   // meta byte with the observed bit flipped, so that free space ("never" hit, observed, weight 0)
   // codes as zeros like its usual log-odds code.
   auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
-    serialise(v, min_q, lo_step, buf);
+    serialise(v, lc, buf);
     const uint16_t dist = uint16_t(v.dist + 1);
     buf[2] = uint8_t(dist);
     buf[3] = uint8_t(dist >> 8);
@@ -366,15 +401,19 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
   w.set_header(camera_header(camera_W, colour));
   auto put_relative = [&](uint64_t morton, unsigned sub, const Voxel& v, const Voxel& old) {
     const uint64_t key = morton << 10 | sub;
-    serialise_relative(v, old, min_q, lo_step, rc, key, buf);
+    serialise_relative(v, old, lc, rc, key, buf);
     w.add(key, buf);
   };
   std::array<Voxel, kBlockVoxels> olds;
   // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
   // whose voxels all hold the same new value, one entry each: free space converging next to a
-  // surface is uniform and becomes a few entries instead of hundreds.
-  std::array<uint8_t, kBlockVoxels> changed, done;
+  // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
+  // changed voxel are examined.
   std::vector<std::pair<unsigned, Voxel>> cells;
+  // The voxel index of corner (0, 0, 0) of 2^3 cube g (g = x + 4 y + 16 z in cubes).
+  auto cube_first = [](unsigned g) {
+    return voxel_index(int(g & 3) * 2, int((g >> 2) & 3) * 2, int((g >> 4) & 3) * 2);
+  };
   for (const DeltaGroup& g : groups) {
     const Block& b = blocks[g.block];
     if (entries[g.begin].sub == 0) {
@@ -382,59 +421,66 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
       out.voxels_changed += kBlockVoxels;
       continue;
     }
-    changed.fill(0);
-    done.fill(0);
+    // Changed voxels and touched 2^3 cubes as bits; cube of voxel (x, y, z) is
+    // x / 2 + 4 (y / 2) + 16 (z / 2).
+    std::array<uint64_t, kBlockVoxels / 64> changed{}, done{};
+    uint64_t touched2 = 0;
     for (uint32_t i = g.begin; i < g.end; ++i) {
-      changed[entries[i].sub - 512] = 1;
-      olds[entries[i].sub - 512] = entries[i].old;
+      const unsigned vi = entries[i].sub - 512u;
+      changed[vi >> 6] |= uint64_t(1) << (vi & 63);
+      olds[vi] = entries[i].old;
+      touched2 |=
+          uint64_t(1) << (((vi & 7) >> 1) | (((vi >> 3) & 7) >> 1) << 2 | ((vi >> 6) >> 1) << 4);
     }
     out.voxels_changed += g.end - g.begin;
     const Voxel* v = fine(b);
     cells.clear();
-    // The 64 cubes of 2^3: uniform (all 8 voxels equal) and touched (one of them changed).
-    std::array<uint8_t, 64> uni2, any2;
-    std::array<int, 64> first2;
-    for (unsigned gi = 0; gi < 64; ++gi) {
-      const int ox = int(gi & 3) * 2, oy = int((gi >> 2) & 3) * 2, oz = int((gi >> 4) & 3) * 2;
-      const int f = voxel_index(ox, oy, oz);
-      bool u = true, a = false;
-      for (int dz = 0; dz < 2; ++dz)
-        for (int dy = 0; dy < 2; ++dy)
-          for (int dx = 0; dx < 2; ++dx) {
-            const int i = f + voxel_index(dx, dy, dz);
-            u = u && v[i] == v[f];
-            a = a || changed[size_t(i)];
-          }
-      uni2[gi] = u;
-      any2[gi] = a;
-      first2[gi] = f;
-    }
-    // A 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
+    // 2^3 cube uniformity (all 8 voxels equal), computed when first asked for.
+    std::array<int8_t, 64> uni2;
+    uni2.fill(-1);
+    auto uniform2 = [&](unsigned gi) {
+      if (uni2[gi] < 0) {
+        const int f = cube_first(gi);
+        const Voxel& x = v[f];
+        uni2[gi] = int8_t(x == v[f + 1] && x == v[f + 8] && x == v[f + 9] && x == v[f + 64] &&
+                          x == v[f + 65] && x == v[f + 72] && x == v[f + 73]);
+      }
+      return uni2[gi] == 1;
+    };
+    auto mark_done = [&](unsigned sub) {
+      for_each_cell_voxel(sub, [&](int i) { done[size_t(i) >> 6] |= uint64_t(1) << (i & 63); });
+    };
+    // A touched 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
+    uint64_t covered2 = 0;
     for (unsigned c = 0; c < 8; ++c) {
-      const unsigned bx = (c & 1) * 2, by = ((c >> 1) & 1) * 2, bz = ((c >> 2) & 1) * 2;
-      bool u = true, a = false;
-      const unsigned g0 = bx + 4 * by + 16 * bz;
-      for (unsigned dz = 0; dz < 2; ++dz)
-        for (unsigned dy = 0; dy < 2; ++dy)
-          for (unsigned dx = 0; dx < 2; ++dx) {
-            const unsigned gi = g0 + dx + 4 * dy + 16 * dz;
-            u = u && uni2[gi] && v[first2[gi]] == v[first2[g0]];
-            a = a || any2[gi];
-          }
-      if (!u || !a) continue;
-      for (unsigned dz = 0; dz < 2; ++dz)
-        for (unsigned dy = 0; dy < 2; ++dy)
-          for (unsigned dx = 0; dx < 2; ++dx) uni2[g0 + dx + 4 * dy + 16 * dz] = 2;  // covered
-      for_each_cell_voxel(1 + c, [&](int i) { done[size_t(i)] = 1; });
-      cells.emplace_back(1 + c, v[first2[g0]]);
+      const unsigned g0 = (c & 1) * 2 + 4 * (((c >> 1) & 1) * 2) + 16 * (((c >> 2) & 1) * 2);
+      uint64_t sub8 = 0;
+      for (unsigned k = 0; k < 8; ++k)
+        sub8 |= uint64_t(1) << (g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2));
+      if (!(touched2 & sub8)) continue;
+      bool u = true;
+      const Voxel& x = v[cube_first(g0)];
+      for (unsigned k = 0; k < 8 && u; ++k) {
+        const unsigned gi = g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2);
+        u = uniform2(gi) && v[cube_first(gi)] == x;
+      }
+      if (!u) continue;
+      covered2 |= sub8;
+      mark_done(1 + c);
+      cells.emplace_back(1 + c, x);
     }
-    for (unsigned gi = 0; gi < 64; ++gi) {
-      if (uni2[gi] != 1 || !any2[gi]) continue;
-      for_each_cell_voxel(16 + gi, [&](int i) { done[size_t(i)] = 1; });
-      cells.emplace_back(16 + gi, v[first2[gi]]);
+    for (uint64_t m = touched2 & ~covered2; m; m &= m - 1) {
+      const unsigned gi = unsigned(__builtin_ctzll(m));
+      if (!uniform2(gi)) continue;
+      mark_done(16 + gi);
+      cells.emplace_back(16 + gi, v[cube_first(gi)]);
     }
-    for (int i = 0; i < kBlockVoxels; ++i)
-      if (changed[size_t(i)] && !done[size_t(i)]) cells.emplace_back(512u + unsigned(i), v[i]);
+    for (size_t word = 0; word < changed.size(); ++word) {
+      for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1) {
+        const unsigned i = unsigned(word * 64) + unsigned(__builtin_ctzll(m));
+        cells.emplace_back(512u + i, v[i]);
+      }
+    }
     for (const auto& [sub, val] : cells) {
       if (sub >= 512) {
         put_relative(g.morton, sub, val, olds[sub - 512]);
@@ -445,7 +491,7 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
   }
   out.entries = w.entries();
   out.payload = w.finish();
-  out.digest = fnv1a64(out.payload);
+  out.digest = fnv1a64_words(out.payload.data(), out.payload.size(), kFnv1a64Offset);
   groups.clear();
   entries.clear();
   return out;
@@ -798,6 +844,7 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
                                            std::to_string(m.version) + " (expected " +
                                            std::to_string(m.version + 1) + ")");
   const bool relative = d.kind != kBackgroundDeltaKindAbsolute;
+  const LoCode lc(m.min_q, m.lo_step);
   RangeCoding rc;
   rc.kind = d.kind;
   rc.res = m.res;
@@ -833,7 +880,7 @@ Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {
       const int vi = int(sub - 512);
       const Eigen::Vector3i bk = block_from_morton(d.keys[i] >> 10);
       const Eigen::Vector3i key = bk * 8 + Eigen::Vector3i(vi & 7, (vi >> 3) & 7, vi >> 6);
-      add_relative(bytes, m.voxel_at(key), m.min_q, m.lo_step, rc, d.keys[i], abs_bytes);
+      add_relative(bytes, m.voxel_at(key), lc, rc, d.keys[i], abs_bytes);
       bytes = abs_bytes;
     } else if (d.kind == kBackgroundDeltaKind) {
       std::memcpy(abs_bytes, bytes, 8);

@@ -35,8 +35,12 @@ struct Voxel {
   uint8_t meta = 0;  // bit 7: observed; bits 0-6: colour weight (hit count, saturating)
   bool observed() const { return meta & kObservedBit; }
   uint8_t weight() const { return meta & 0x7f; }
+  // Every byte is a field (no padding), so equal fields are equal bytes: one 64-bit compare.
   friend bool operator==(const Voxel& a, const Voxel& b) {
-    return a.lo == b.lo && a.dist == b.dist && a.rgb == b.rgb && a.meta == b.meta;
+    uint64_t x, y;
+    std::memcpy(&x, &a, sizeof x);
+    std::memcpy(&y, &b, sizeof y);
+    return x == y;
   }
 };
 static_assert(sizeof(Voxel) == 8);

@@ -94,7 +94,9 @@ struct OccupancyMapConfig {
 
 // One integration's changes: `payload` is a map_delta.hpp payload (kind kBackgroundDeltaKind)
 // holding every voxel or coarse block whose stored value changed, sorted by key; `digest` is
-// fnv1a64(payload); `voxels_changed` counts voxels (a coarse block counts as its 512 voxels).
+// fnv1a64_words(payload), an identifier that replay compares (nothing checks it on apply; deltas
+// of earlier builds carry the bytewise fnv1a64); `voxels_changed` counts voxels (a coarse block
+// counts as its 512 voxels).
 // Coarse blocks and uniform cubes carry their new value; a single voxel carries its new value
 // relative to the one it had (field by field, modulo the field's width): free space carved a
 // little further every frame then gives the same few bytes for every voxel, which compresses to

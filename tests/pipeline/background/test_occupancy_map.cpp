@@ -323,7 +323,7 @@ TEST(OccupancyMap, SameInputsSameDeltaBytesAndReplayRebuildsTheMap) {
     ASSERT_TRUE(da.is_ok() && db.is_ok());
     EXPECT_EQ(da->payload, db->payload);
     EXPECT_EQ(da->digest, db->digest);
-    EXPECT_EQ(da->digest, fnv1a64(da->payload));
+    EXPECT_EQ(da->digest, fnv1a64_words(da->payload.data(), da->payload.size(), kFnv1a64Offset));
     EXPECT_GT(da->entries, 0u);
     log.push_back(da->payload);
   }
