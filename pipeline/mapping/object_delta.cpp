@@ -1,5 +1,7 @@
 #include "pipeline/mapping/object_delta.hpp"
 
+#include <bit>
+#include <cstddef>
 #include <cstring>
 
 namespace semexp::pipeline {
@@ -24,6 +26,14 @@ void put_varint(std::vector<uint8_t>& o, uint64_t v) {
   }
   o.push_back(uint8_t(v));
 }
+// Whether an ObjectVoxel's bytes are its delta record as they are (little endian, no padding).
+constexpr bool kVoxelIsRecord =
+    std::endian::native == std::endian::little && sizeof(ObjectVoxel) == 10 &&
+    offsetof(ObjectVoxel, tsdf) == 0 && offsetof(ObjectVoxel, weight) == 2 &&
+    offsetof(ObjectVoxel, min_distance_mm) == 4 && offsetof(ObjectVoxel, colour) == 6 &&
+    offsetof(ObjectVoxel, foreground) == 9 && sizeof(Rgb8) == 3 && offsetof(Rgb8, r) == 0 &&
+    offsetof(Rgb8, g) == 1 && offsetof(Rgb8, b) == 2;
+
 uint64_t zigzag(int64_t v) { return (uint64_t(v) << 1) ^ uint64_t(v >> 63); }
 int64_t unzigzag(uint64_t v) { return int64_t(v >> 1) ^ -int64_t(v & 1); }
 
@@ -102,36 +112,44 @@ std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Bl
   size_t bits = 0;
   for (const ObjectMap::Block* b : blocks)
     for (uint64_t w : b->changed) bits += size_t(__builtin_popcountll(w));
-  std::vector<uint8_t> o;
-  o.reserve(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8) + bits * 10);
-  put_varint(o, blocks.size());
+  // One buffer sized for the longest encoding (a count varint, per block three coordinate
+  // varints of at most 5 bytes and the 64-byte mask, 10 bytes per voxel), cut to size after.
+  std::vector<uint8_t> o(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8) + bits * 10);
+  uint8_t* q = o.data();
+  auto varint = [&q](uint64_t v) {
+    while (v >= 0x80) {
+      *q++ = uint8_t(v | 0x80);
+      v >>= 7;
+    }
+    *q++ = uint8_t(v);
+  };
+  varint(blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
-  // Headers (coordinates, masks) and voxel records are written in one pass; voxel records go
-  // straight into the sized buffer.
-  size_t size = 0;
   for (const ObjectMap::Block* b : blocks) {
-    for (int a = 0; a < 3; ++a) put_varint(o, zigzag(int64_t(b->coord[a]) - prev[a]));
+    for (int a = 0; a < 3; ++a) varint(zigzag(int64_t(b->coord[a]) - prev[a]));
     prev = b->coord;
     for (uint64_t w : b->changed) {
-      for (int k = 0; k < 8; ++k) o.push_back(uint8_t(w >> (8 * k)));
+      for (int k = 0; k < 8; ++k) *q++ = uint8_t(w >> (8 * k));
     }
-    size = o.size();
-    size_t n = 0;
-    for (uint64_t w : b->changed) n += size_t(__builtin_popcountll(w));
-    o.resize(size + n * 10);
-    uint8_t* q = o.data() + size;
     for (size_t word = 0; word < b->changed.size(); ++word) {
       for (uint64_t w = b->changed[word]; w; w &= w - 1) {
         const ObjectVoxel& v = b->voxels[word * 64 + size_t(__builtin_ctzll(w))];
-        const uint16_t t = uint16_t(v.tsdf);
-        q[0] = uint8_t(t), q[1] = uint8_t(t >> 8);
-        q[2] = uint8_t(v.weight), q[3] = uint8_t(v.weight >> 8);
-        q[4] = uint8_t(v.min_distance_mm), q[5] = uint8_t(v.min_distance_mm >> 8);
-        q[6] = v.colour.r, q[7] = v.colour.g, q[8] = v.colour.b, q[9] = v.foreground;
+        // The record is the voxel's own little-endian layout: tsdf, weight, minimum range (16
+        // bits each), colour, foreground.
+        if constexpr (kVoxelIsRecord) {
+          std::memcpy(q, &v, 10);
+        } else {
+          const uint16_t t = uint16_t(v.tsdf);
+          q[0] = uint8_t(t), q[1] = uint8_t(t >> 8);
+          q[2] = uint8_t(v.weight), q[3] = uint8_t(v.weight >> 8);
+          q[4] = uint8_t(v.min_distance_mm), q[5] = uint8_t(v.min_distance_mm >> 8);
+          q[6] = v.colour.r, q[7] = v.colour.g, q[8] = v.colour.b, q[9] = v.foreground;
+        }
         q += 10;
       }
     }
   }
+  o.resize(size_t(q - o.data()));
   if (voxel_count) *voxel_count = bits;
   return o;
 }

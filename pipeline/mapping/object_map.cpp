@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -30,6 +31,11 @@ Status ObjectMapConfig::validate() const {
       foreground_threshold > 1.0f)
     return bad("foreground_threshold must be in [0, 1]");
   return Status::ok();
+}
+
+uint64_t ObjectMap::next_revision() {
+  static std::atomic<uint64_t> counter{0};
+  return ++counter;
 }
 
 uint64_t object_block_key(const Eigen::Vector3i& b) {
@@ -206,12 +212,18 @@ ObjectMap::Block& ObjectMap::allocate(const Eigen::Vector3i& b) {
 
 void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t>& labels, int x0,
                                     int y0, int x1, int y1, bool new_object) {
+  revision_ = next_revision();
   const PinholeCamera& cam = frame.camera;
   const Eigen::Vector3f o_W = frame.T_WC.translation();
+  // The camera rays' x and y per column and row, as ray_C() computes them.
+  ray_x_.resize(size_t(std::max(x1 - x0, 0)));
+  ray_y_.resize(size_t(std::max(y1 - y0, 0)));
+  for (int x = x0; x < x1; ++x) ray_x_[size_t(x - x0)] = (float(x) - cam.cx) / cam.fx;
+  for (int y = y0; y < y1; ++y) ray_y_[size_t(y - y0)] = (float(y) - cam.cy) / cam.fy;
   auto point = [&](int x, int y, Eigen::Vector3f* p) {
     const float d = frame.depth.at(x, y);
     if (!(d >= cam.d_min && d <= cam.d_max)) return false;
-    *p = frame.T_WC * (d * cam.ray_C(float(x), float(y)));
+    *p = frame.T_WC * (d * Eigen::Vector3f(ray_x_[size_t(x - x0)], ray_y_[size_t(y - y0)], 1.0f));
     return true;
   };
   if (new_object) {
@@ -244,10 +256,21 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
       // it: growing the extent to them by up to `margin` every frame let one chair's extent
       // creep over the whole house in a few hundred frames.
       if (labels.at(x, y) == uint8_t(PixelLabel::kForeground)) grown.extend(p);
-      const Eigen::Vector3f dir = (p - o_W).normalized();
+      // (p - o_W).normalized() and floor(q / block_m), each division of three lanes at once:
+      // the same IEEE quotients, a third of the divisions.
+      const Eigen::Vector3f diff = p - o_W;
+      const float len2 = diff.squaredNorm();
+      Eigen::Vector3f dir = diff;
+      if (len2 > 0.0f) {
+        const V4f u = V4f{diff.x(), diff.y(), diff.z(), 1.0f} / std::sqrt(len2);
+        dir = {u[0], u[1], u[2]};
+      }
       for (float s = -truncation_; s <= truncation_ + 1e-6f; s += step) {
         const Eigen::Vector3f q = p + s * dir;
-        const Eigen::Vector3i b = (q / block_m).array().floor().cast<int>();
+        const V4f g = V4f{q.x(), q.y(), q.z(), 0.0f} / block_m;
+        const V4i t = __builtin_convertvector(g, V4i);  // truncation; floor is one less below
+        const V4i fl = t + (g < __builtin_convertvector(t, V4f));
+        const Eigen::Vector3i b(fl[0], fl[1], fl[2]);
         const uint64_t key = object_block_key(b);
         uint64_t& slot = recent[size_t((key * 0x9E3779B97F4A7C15ull) >> 56)];
         if (slot == key) continue;
@@ -268,6 +291,7 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
   const float r = resolution_;
   const float trunc = truncation_;
   const float inv_trunc = 1.0f / trunc;
+  const float trunc_margin = trunc * (1.0f + 1e-5f);
   const float rad = 0.5f * std::sqrt(3.0f) * r * kBlockSize;
   const bool colour = !frame.rgb.empty();
   const int max_w = config_.max_weight;
@@ -377,12 +401,18 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       if (label == uint8_t(PixelLabel::kSkip)) continue;
       const float d = frame.depth.data[size_t(pix)];
       if (!(d >= cam.d_min && d <= cam.d_max)) continue;
+      // sdf = (d - z) |p| / z is (d - z) times a factor >= 1 up to a few rounding errors: the
+      // voxels it would put behind the band, or in front of it where the voxel is held free,
+      // are found from d - z alone, with a margin far above those errors.
+      const float along = d - pz[size_t(i)];
+      if (along < -trunc_margin) continue;
+      ObjectVoxel& vox = blk.voxels[size_t(i)];
+      if (along >= trunc_margin && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
       const Eigen::Vector3f p(px[size_t(i)], py[size_t(i)], pz[size_t(i)]);
       const float inv_z = 1.0f / p.z();
       const float range = p.norm();
       const float sdf = (d - p.z()) * range * inv_z;
       if (sdf < -trunc) continue;
-      ObjectVoxel& vox = blk.voxels[size_t(i)];
       // An undetected object's depth refines what is known of it and adds nothing: a new
       // voxel would start at the unknown foreground prior, which counts as foreground, so
       // the render would spread over whatever surface lies next to the object (another
@@ -505,6 +535,7 @@ void ObjectMap::refresh_surface(Block& b) {
 }
 
 void ObjectMap::clear_changes() {
+  revision_ = next_revision();
   // The state bits of the changed voxels, then the crossing surface of every changed block and
   // of its neighbours (a voxel's depends on its face neighbours).
   std::vector<Block*> refresh;
@@ -512,18 +543,22 @@ void ObjectMap::clear_changes() {
     Block& b = *bp;
     if (!b.any_changed()) continue;
     for (size_t w = 0; w < b.changed.size(); ++w) {
-      for (uint64_t m = b.changed[w]; m; m &= m - 1) {
+      const uint64_t changed = b.changed[w];
+      if (!changed) continue;
+      uint64_t pos = 0, neg = 0, fg = 0, band = 0;
+      for (uint64_t m = changed; m; m &= m - 1) {
         const int bit = __builtin_ctzll(m);
-        const uint64_t one = uint64_t(1) << bit;
         const ObjectVoxel& v = b.voxels[w * 64 + size_t(bit)];
-        auto set = [&](std::array<uint64_t, kBlockVoxels / 64>& f, bool on) {
-          f[w] = on ? f[w] | one : f[w] & ~one;
-        };
-        set(b.positive, v.observed() && v.tsdf > 0);
-        set(b.negative, v.observed() && v.tsdf <= 0);
-        set(b.foreground, v.observed() && is_foreground(v));
-        set(b.band, is_surface(v));
+        const uint64_t obs = v.observed();
+        pos |= (obs & uint64_t(v.tsdf > 0)) << bit;
+        neg |= (obs & uint64_t(v.tsdf <= 0)) << bit;
+        fg |= (obs & uint64_t(is_foreground(v))) << bit;
+        band |= uint64_t(is_surface(v)) << bit;
       }
+      b.positive[w] = (b.positive[w] & ~changed) | pos;
+      b.negative[w] = (b.negative[w] & ~changed) | neg;
+      b.foreground[w] = (b.foreground[w] & ~changed) | fg;
+      b.band[w] = (b.band[w] & ~changed) | band;
       b.changed[w] = 0;
     }
     refresh.push_back(&b);
@@ -556,6 +591,7 @@ size_t ObjectMap::surface_voxels_inside(const Eigen::AlignedBox3f& box, size_t* 
 }
 
 size_t ObjectMap::merge_from(const ObjectMap& other) {
+  revision_ = next_revision();
   size_t changed = 0;
   const int max_w = config_.max_weight;
   for (const auto& op : other.blocks_) {

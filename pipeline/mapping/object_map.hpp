@@ -114,7 +114,13 @@ class ObjectMap {
   // The volume accepted as this object so far (its detections' measured points, grown by at
   // most `margin` per frame); new measurements farther than `margin` from it are ignored.
   const Eigen::AlignedBox3f& extent() const { return extent_; }
-  void set_extent(const Eigen::AlignedBox3f& e) { extent_ = e; }
+  void set_extent(const Eigen::AlignedBox3f& e) {
+    extent_ = e;
+    revision_ = next_revision();
+  }
+  // A new value, unique in the process, at every change of the extent or of the surface
+  // (clear_changes() commits voxel changes to it): equal revisions, equal extent and surface.
+  uint64_t revision() const { return revision_; }
 
   ObjectSurfaceStats surface_stats(float distance = 0.0f) const;
   Eigen::Vector3f centroid() const { return surface_stats().centroid; }
@@ -183,6 +189,7 @@ class ObjectMap {
  private:
   // Recomputes Block::surface of `b` from the state bits of it and its neighbours.
   static void refresh_surface(Block& b);
+  static uint64_t next_revision();
 
   uint32_t id_;
   std::string class_name_;
@@ -195,6 +202,8 @@ class ObjectMap {
   Eigen::AlignedBox3f extent_;
   uint8_t foreground_min_;  // foreground_threshold in fixed point (rounded up)
   int surface_tsdf_max_;    // one voxel in fixed-point TSDF units
+  uint64_t revision_ = next_revision();
+  std::vector<float> ray_x_, ray_y_;  // scratch of allocate_from_frame()
 };
 
 // Packs a block coordinate (each axis within +-2^20) into a hash key.

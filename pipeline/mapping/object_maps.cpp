@@ -98,8 +98,14 @@ std::vector<uint32_t> ObjectMaps::merge_duplicates(
       grown.min().array() -= tol;
       grown.max().array() += tol;
       if (!grown.intersects(B.extent())) continue;
+      const std::pair<uint64_t, uint64_t> revisions{A.revision(), B.revision()};
+      auto known = not_duplicates_.find({A.id(), B.id()});
+      if (known != not_duplicates_.end() && known->second == revisions) continue;
       const size_t inside = B.surface_voxels_inside(grown, &total);
-      if (total == 0 || float(inside) < share * float(total)) continue;
+      if (total == 0 || float(inside) < share * float(total)) {
+        not_duplicates_[{A.id(), B.id()}] = revisions;
+        continue;
+      }
       // B duplicates A: the older of the two takes the other in.
       const size_t keep = std::min(a, b), drop = std::max(a, b);
       objects_[keep]->merge_from(*objects_[drop]);
@@ -120,6 +126,12 @@ std::vector<uint32_t> ObjectMaps::merge_duplicates(
     if (!gone) kept.push_back(std::move(o));
   }
   objects_ = std::move(kept);
+  // Forget the pairs of the fused objects (ids are never reused).
+  std::erase_if(not_duplicates_, [&](const auto& entry) {
+    return std::any_of(merged.begin(), merged.end(), [&](const auto& m) {
+      return m.first == entry.first.first || m.first == entry.first.second;
+    });
+  });
   return targets;
 }
 

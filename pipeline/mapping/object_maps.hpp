@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -82,6 +83,9 @@ class ObjectMaps {
   // `merged`; returns the ids that took one in, ascending.
   std::vector<uint32_t> merge_duplicates(std::vector<std::pair<uint32_t, uint32_t>>& merged);
 
+  // Pairs (A, B) found not to be duplicates, with the revisions of A and B then: while both
+  // are unchanged, so is the answer.
+  std::map<std::pair<uint32_t, uint32_t>, std::pair<uint64_t, uint64_t>> not_duplicates_;
   Image<uint8_t> labels_;     // scratch, all kSkip between calls
   ObjectMaskImage rendered_;  // scratch of integrate(): the render of the known objects
   Image<float> zbuf_;         // and its depth buffer

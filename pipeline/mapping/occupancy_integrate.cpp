@@ -215,11 +215,12 @@ void OccupancyMap::Impl::release_slab(Block& b) {
 
 inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t dist,
                                              const Rgb8* colour) const {
-  const Voxel old = v;
-  const int lo = std::clamp(int(v.lo) + int(delta), int(min_q), int(max_q));
-  v.lo = int16_t(lo);
-  v.dist = std::min(v.dist, dist);
+  // The new value is made in registers and stored only when it differs: most updates leave a
+  // voxel as it was (free space clamped free), and storing it anyway would dirty its cache line.
+  const int16_t lo = int16_t(std::clamp(int(v.lo) + int(delta), int(min_q), int(max_q)));
+  const uint16_t d = std::min(v.dist, dist);
   uint8_t w = v.weight();
+  Rgb8 rgb = v.rgb;
   if (colour) {
     // Weighted running average with the hit count as weight (integer, round to nearest). The
     // division by n <= 128 is a multiplication by ceil(2^32 / n): exact for numerators below
@@ -234,15 +235,16 @@ inline bool OccupancyMap::Impl::apply_update(Voxel& v, int16_t delta, uint16_t d
     auto avg = [&](uint8_t old_c, uint8_t c) {
       return uint8_t((uint64_t(int(old_c) * w + c + n / 2) * m) >> 32);
     };
-    v.rgb.r = avg(v.rgb.r, colour->r);
-    v.rgb.g = avg(v.rgb.g, colour->g);
-    v.rgb.b = avg(v.rgb.b, colour->b);
+    rgb = {avg(rgb.r, colour->r), avg(rgb.g, colour->g), avg(rgb.b, colour->b)};
     w = uint8_t(std::min(n, config.colour_max_weight));
   }
-  v.meta = uint8_t(kObservedBit | w);
-  // Field by field: the fields were just stored one by one, and one 64-bit load of them would
-  // wait for the stores to retire instead of taking their values.
-  return v.lo != old.lo || v.dist != old.dist || !(v.rgb == old.rgb) || v.meta != old.meta;
+  const uint8_t meta = uint8_t(kObservedBit | w);
+  if (lo == v.lo && d == v.dist && rgb == v.rgb && meta == v.meta) return false;
+  v.lo = lo;
+  v.dist = d;
+  v.rgb = rgb;
+  v.meta = meta;
+  return true;
 }
 
 void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
