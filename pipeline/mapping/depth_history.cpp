@@ -1,5 +1,6 @@
 #include "pipeline/mapping/depth_history.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -123,14 +124,43 @@ float DepthHistory::invalid_share(const Eigen::Vector3f& p_W) const {
   return float(zeros) / float(img->data.size());
 }
 
+namespace {
+
+// atan2 in plain single-precision arithmetic (no libm call, the same on every machine): the
+// arctangent of min / max in [0, 1] by the odd polynomial of Abramowitz and Stegun 4.4.49
+// (error at most 2e-8 rad), then the octant. The bins it feeds are 0.1 rad wide.
+float atan2_poly(float y, float x) {
+  const float pi = std::numbers::pi_v<float>;
+  const float ax = std::abs(x), ay = std::abs(y);
+  const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+  if (hi == 0.0f) return 0.0f;
+  const float z = lo / hi, z2 = z * z;
+  float a = -0.0040540580f;
+  a = a * z2 + 0.0218612288f;
+  a = a * z2 - 0.0559098861f;
+  a = a * z2 + 0.0964200441f;
+  a = a * z2 - 0.1390853351f;
+  a = a * z2 + 0.1994653599f;
+  a = a * z2 - 0.3332985605f;
+  a = a * z2 + 0.9999993329f;
+  a *= z;
+  if (ay > ax) a = 0.5f * pi - a;
+  if (x < 0.0f) a = pi - a;
+  return y < 0.0f ? -a : a;
+}
+
+}  // namespace
+
 std::optional<std::pair<int, int>> DepthHistory::pixel_of(const Eigen::Vector3f& d) const {
   const float pi = std::numbers::pi_v<float>;
-  const float yaw = std::atan2(d.y(), d.x());
-  const float pitch = std::atan2(d.z(), std::hypot(d.x(), d.y()));
+  const float yaw = atan2_poly(d.y(), d.x());
+  const float pitch = atan2_poly(d.z(), std::sqrt(d.x() * d.x() + d.y() * d.y()));
   const float half = 0.5f * config_.vertical_fov;
   if (!(pitch >= -half && pitch <= half)) return std::nullopt;
   int col = int(std::floor((yaw + pi) / (2 * pi) * float(config_.width)));
-  col = ((col % config_.width) + config_.width) % config_.width;  // yaw = pi wraps to column 0
+  // yaw = pi wraps to column 0 (yaw is in [-pi, pi], so one step either way is enough).
+  if (col >= config_.width) col -= config_.width;
+  if (col < 0) col += config_.width;
   int row = int(std::floor((half - pitch) / config_.vertical_fov * float(config_.height)));
   row = std::clamp(row, 0, config_.height - 1);
   return std::make_pair(col, row);
@@ -168,8 +198,17 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
         return error(ErrorCode::kBadInput, "depth history: depth at pixel (" + std::to_string(x) +
                                                ", " + std::to_string(y) +
                                                ") is not finite and >= 0");
-      if (x % config_.pixel_stride != 0 || y % config_.pixel_stride != 0) continue;
-      const auto px = pixel_of(R * cam.ray_C(float(x), float(y)));
+    }
+  }
+  const int stride = config_.pixel_stride;
+  std::vector<float> ray_x;  // ray_C's x per looked-at column
+  for (int x = 0; x < cam.width; x += stride) ray_x.push_back((float(x) - cam.cx) / cam.fx);
+  for (int y = 0; y < cam.height; y += stride) {
+    const float ray_y = (float(y) - cam.cy) / cam.fy;
+    for (size_t i = 0; i < ray_x.size(); ++i) {
+      const int x = int(i) * stride;
+      const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
+      const auto px = pixel_of(R * Eigen::Vector3f(ray_x[i], ray_y, 1.0f));
       if (!px) continue;
       const size_t k = size_t(px->second) * size_t(config_.width) + size_t(px->first);
       ++total[k];

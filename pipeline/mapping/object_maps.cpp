@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace semexp::pipeline {
 
@@ -240,6 +241,15 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
       for (int y = 0; y < H; ++y) {
         const uint8_t* row = &mask.data[size_t(y) * size_t(W)];
         for (int x = 0; x < W; ++x) {
+          // Eight pixels at a time through the (mostly empty) mask.
+          if (x % 8 == 0 && x + 8 <= W) {
+            uint64_t eight;
+            std::memcpy(&eight, row + x, sizeof eight);
+            if (eight == 0) {
+              x += 7;
+              continue;
+            }
+          }
           if (!row[x]) continue;
           labels_.at(x, y) = uint8_t(PixelLabel::kForeground);
           x0 = std::min(x0, x), x1 = std::max(x1, x + 1);

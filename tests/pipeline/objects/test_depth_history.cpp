@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
+#include <random>
 #include <set>
 
 #include "tests/pipeline/objects/synthetic.hpp"
@@ -61,6 +64,36 @@ TEST(DepthHistory, PixelDirectionConventionRoundTrips) {
   EXPECT_EQ(h.pixel_of({1, 0, 0.42f})->second, 0);
   EXPECT_EQ(h.pixel_of({1, 0, -0.42f})->second, 9);
   EXPECT_FALSE(h.pixel_of({0, 0, 1}));
+}
+
+TEST(DepthHistory, PixelOfAgreesWithLibmAwayFromBinEdges) {
+  // pixel_of computes yaw and pitch without libm: on random directions it must give the bins
+  // of std::atan2 wherever the angle is not within 1e-5 rad of a bin edge.
+  const DepthHistoryConfig cfg;
+  DepthHistory h(cfg);
+  const float pi = std::numbers::pi_v<float>, half = 0.5f * cfg.vertical_fov;
+  std::mt19937 rng(7);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  int compared = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const Eigen::Vector3f d(n(rng), n(rng), 0.3f * n(rng));
+    const float yaw = std::atan2(d.y(), d.x());
+    const float pitch = std::atan2(d.z(), std::hypot(d.x(), d.y()));
+    const float tc = (yaw + pi) / (2 * pi) * float(cfg.width);
+    const float tr = (half - pitch) / cfg.vertical_fov * float(cfg.height);
+    const float margin = 1e-5f * float(cfg.width);
+    if (std::abs(tc - std::round(tc)) < margin || std::abs(tr - std::round(tr)) < margin ||
+        std::abs(std::abs(pitch) - half) < 1e-5f)
+      continue;
+    const auto px = h.pixel_of(d);
+    ASSERT_EQ(px.has_value(), pitch >= -half && pitch <= half) << d.transpose();
+    if (!px) continue;
+    ++compared;
+    ASSERT_EQ(px->first, (int(std::floor(tc)) % cfg.width + cfg.width) % cfg.width)
+        << d.transpose();
+    ASSERT_EQ(px->second, std::clamp(int(std::floor(tr)), 0, cfg.height - 1)) << d.transpose();
+  }
+  EXPECT_GT(compared, 50000);
 }
 
 TEST(DepthHistory, InvalidBandMarksTheRightColumns) {
