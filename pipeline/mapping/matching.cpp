@@ -1,9 +1,13 @@
 #include "pipeline/mapping/matching.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <tuple>
+
+#include "pipeline/mapping/project4.hpp"
 
 namespace semexp::pipeline {
 
@@ -62,6 +66,17 @@ ObjectMaskImage render_object_masks(const std::vector<const ObjectMap*>& objects
 }
 
 namespace {
+// floor and ceil of each lane, as integers (|x| < 2^31): truncation, then one step where it
+// went the wrong way.
+V4i floor4(V4f x) {
+  const V4i t = __builtin_convertvector(x, V4i);
+  return t + (x < __builtin_convertvector(t, V4f));
+}
+V4i ceil4(V4f x) {
+  const V4i t = __builtin_convertvector(x, V4i);
+  return t - (x > __builtin_convertvector(t, V4f));
+}
+
 template <typename T>
 void reset_image(Image<T>& im, int W, int H, T value) {
   if (im.same_size(W, H) && im.data.size() == size_t(W) * size_t(H)) {
@@ -90,6 +105,7 @@ void render_object_masks(const std::vector<const ObjectMap*>& objects, const Pin
     const float rad = 0.5f * std::sqrt(3.0f) * r * float(B);
     const float foot = 0.5f * std::sqrt(2.0f) * r;  // circumscribed half-width of a voxel face
     const Eigen::Vector3f dx = R_CW.col(0) * r, dy = R_CW.col(1) * r, dz = R_CW.col(2) * r;
+    const float fx_foot = cam.fx * foot, fy_foot = cam.fy * foot;
     const uint32_t id = obj->id();
     // Blocks in storage order: the result does not depend on the order (see below).
     obj->for_each_block([&](const ObjectMap::Block& blk) {
@@ -107,27 +123,43 @@ void render_object_masks(const std::vector<const ObjectMap*>& objects, const Pin
         if (beside(c_C.x(), cam.fx, cam.cx, W) || beside(c_C.y(), cam.fy, cam.cy, H)) return;
       }
       const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
+      // The surface voxels four at a time: their camera-frame centres and pixel squares in the
+      // scalar order of operations (exact single precision), then each square's pixels.
+      alignas(16) std::array<int32_t, ObjectMap::kBlockVoxels + 3> list;
+      size_t n = 0;
       for (size_t word = 0; word < blk.surface.size(); ++word) {
-        for (uint64_t m = blk.surface[word]; m; m &= m - 1) {
-          const int i = int(word * 64) + __builtin_ctzll(m);
-          const Eigen::Vector3f p =
-              base + float(i & 7) * dx + float((i >> 3) & 7) * dy + float(i >> 6) * dz;
-          if (p.z() < z_near) continue;
-          const float inv_z = 1.0f / p.z();
-          const float u = cam.fx * p.x() * inv_z + cam.cx, w = cam.fy * p.y() * inv_z + cam.cy;
-          const float pu = cam.fx * foot * inv_z, pv = cam.fy * foot * inv_z;
-          const int u0 = std::max(0, int(std::ceil(u - pu - 0.5f)));
-          const int u1 = std::min(W - 1, int(std::floor(u + pu + 0.5f)));
-          const int v0 = std::max(0, int(std::ceil(w - pv - 0.5f)));
-          const int v1 = std::min(H - 1, int(std::floor(w + pv + 0.5f)));
-          for (int y = v0; y <= v1; ++y) {
-            for (int x = u0; x <= u1; ++x) {
-              const size_t k = size_t(y) * size_t(W) + size_t(x);
+        for (uint64_t m = blk.surface[word]; m; m &= m - 1)
+          list[n++] = int32_t(word * 64) + __builtin_ctzll(m);
+      }
+      for (size_t k = n; k % 4 != 0; ++k) list[k] = list[0];  // padding lanes, ignored
+      for (size_t k = 0; k < n; k += 4) {
+        V4i idx;
+        std::memcpy(&idx, list.data() + k, sizeof idx);
+        const V4f fi = __builtin_convertvector(idx & 7, V4f);
+        const V4f fj = __builtin_convertvector((idx >> 3) & 7, V4f);
+        const V4f fk = __builtin_convertvector(idx >> 6, V4f);
+        const V4f px = base.x() + fi * dx.x() + fj * dy.x() + fk * dz.x();
+        const V4f py = base.y() + fi * dx.y() + fj * dy.y() + fk * dz.y();
+        const V4f pz = base.z() + fi * dx.z() + fj * dy.z() + fk * dz.z();
+        const V4i front = pz >= z_near;
+        const V4f inv_z = 1.0f / (front ? pz : V4f{} + 1.0f);
+        const V4f u = cam.fx * px * inv_z + cam.cx, w = cam.fy * py * inv_z + cam.cy;
+        const V4f pu = fx_foot * inv_z, pv = fy_foot * inv_z;
+        const V4i u0 = ceil4(u - pu - 0.5f), u1 = floor4(u + pu + 0.5f);
+        const V4i v0 = ceil4(w - pv - 0.5f), v1 = floor4(w + pv + 0.5f);
+        for (size_t lane = 0; lane < 4 && k + lane < n; ++lane) {
+          if (!front[lane]) continue;
+          const float z = pz[lane];
+          const int x0 = std::max(0, int(u0[lane])), x1 = std::min(W - 1, int(u1[lane]));
+          const int y0 = std::max(0, int(v0[lane])), y1 = std::min(H - 1, int(v1[lane]));
+          for (int y = y0; y <= y1; ++y) {
+            for (int x = x0; x <= x1; ++x) {
+              const size_t at = size_t(y) * size_t(W) + size_t(x);
               // Nearest wins; equal depth goes to the lower id, so the order of objects and
               // blocks does not matter.
-              if (p.z() < zbuf.data[k] || (p.z() == zbuf.data[k] && id < out.id.data[k])) {
-                zbuf.data[k] = p.z();
-                out.id.data[k] = id;
+              if (z < zbuf.data[at] || (z == zbuf.data[at] && id < out.id.data[at])) {
+                zbuf.data[at] = z;
+                out.id.data[at] = id;
               }
             }
           }
