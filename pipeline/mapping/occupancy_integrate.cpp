@@ -759,6 +759,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     const Eigen::Vector3f c0 = R_CW * lo_W + t_CW;
     const Eigen::Vector3f ex = R_CW.col(0) * ext, ey = R_CW.col(1) * ext, ez = R_CW.col(2) * ext;
     float zmin = 1e30f, zmax = -1e30f, umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f;
+    // The largest value over the corners of each side plane of the image's frustum, widened by
+    // 1.5 pixels (u > -2, u < W + 1, likewise v): all corners on the outer side of one of them,
+    // and so every voxel centre, which lie between them, projects outside the image. This is
+    // what drops the nodes that straddle the camera plane beside the view, which have no pixel
+    // rectangle.
+    float side_l = -1e30f, side_r = -1e30f, side_t = -1e30f, side_b = -1e30f;
     bool straddles = false;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3f p = c0 + ((c & 1) ? ex : Eigen::Vector3f::Zero()) +
@@ -766,6 +772,10 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                                 ((c & 4) ? ez : Eigen::Vector3f::Zero());
       zmin = std::min(zmin, p.z());
       zmax = std::max(zmax, p.z());
+      side_l = std::max(side_l, fx * p.x() + (cx + 2.0f) * p.z());
+      side_r = std::max(side_r, -fx * p.x() + (float(W) + 1.0f - cx) * p.z());
+      side_t = std::max(side_t, fy * p.y() + (cy + 2.0f) * p.z());
+      side_b = std::max(side_b, -fy * p.y() + (float(H) + 1.0f - cy) * p.z());
       if (p.z() <= 1e-4f) {
         straddles = true;
         continue;
@@ -778,6 +788,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     }
     if (zmax <= 1e-4f) return;     // wholly behind the camera
     if (zmin > reach_max) return;  // beyond every measurement
+    if (side_l <= 0.0f || side_r <= 0.0f || side_t <= 0.0f || side_b <= 0.0f) return;
     if (straddles) {
       if (s > 1) {
         const int h = s / 2;
