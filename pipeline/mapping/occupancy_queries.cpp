@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "common/radix_sort.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
 
 namespace semexp::pipeline {
@@ -298,7 +299,7 @@ const std::vector<Eigen::Vector3i>& OccupancyMap::frontiers() const {
         }
       }
     }
-    std::sort(packed.begin(), packed.end());
+    radix_sort(packed);
     m.frontier_cache.clear();
     m.frontier_cache.reserve(packed.size());
     for (uint64_t p : packed)
