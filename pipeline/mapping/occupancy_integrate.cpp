@@ -631,6 +631,11 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   auto fine_block = [&](const Eigen::Vector3i& bk) {
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
     const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
+    // Only a block reaching beyond the bounds tests its voxels against them: every voxel centre
+    // p0_W + (x, y, z) res lies within the box of its first and last, computed the same way.
+    const bool clip =
+        m.bounded && !(m.bounds.contains(p0_W) &&
+                       m.bounds.contains(p0_W + Eigen::Vector3f(7.0f, 7.0f, 7.0f) * res));
     // Pass 1, four voxels at a time (project4): each voxel's pixel, or -1 behind the camera or
     // outside the image.
     bool cut = false, hit = false, any = false;
@@ -673,7 +678,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         continue;
       }
       const int x = idx & 7, y = (idx >> 3) & 7, z = idx >> 6;
-      if (m.bounded) {
+      if (clip) {
         const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
         if (!m.bounds.contains(pw)) {
           d.delta = 0;
