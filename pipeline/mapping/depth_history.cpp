@@ -128,7 +128,8 @@ namespace {
 
 // atan2 in plain single-precision arithmetic (no libm call, the same on every machine): the
 // arctangent of min / max in [0, 1] by the odd polynomial of Abramowitz and Stegun 4.4.49
-// (error at most 2e-8 rad), then the octant. The bins it feeds are 0.1 rad wide.
+// (error 2e-8 rad in exact arithmetic, about 1e-7 in single precision), then the octant. The
+// bins it feeds are 0.086 rad (rows) and 0.17 rad (columns) wide by default.
 float atan2_poly(float y, float x) {
   const float pi = std::numbers::pi_v<float>;
   const float ax = std::abs(x), ay = std::abs(y);
