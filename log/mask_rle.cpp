@@ -4,18 +4,10 @@
 #include <cassert>
 #include <limits>
 
+#include "common/varint.hpp"
+
 namespace semexp::log {
-namespace {
-
-void put_varint(std::string& out, uint64_t v) {
-  while (v >= 0x80) {
-    out.push_back(static_cast<char>((v & 0x7F) | 0x80));
-    v >>= 7;
-  }
-  out.push_back(static_cast<char>(v));
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::string encode_mask_rle(const uint8_t* mask, int width, int height) {
   assert(width >= 0 && height >= 0);

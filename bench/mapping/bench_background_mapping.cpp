@@ -167,7 +167,7 @@ int main(int argc, char** argv) {
       std::vector<uint8_t> keys, planes[8];
       uint64_t prev = 0;
       for (size_t i = 0; i < dd.keys.size(); ++i) {
-        put_varint(keys, dd.keys[i] - prev);
+        semexp::put_varint(keys, dd.keys[i] - prev);
         prev = dd.keys[i];
         for (int b = 0; b < 8; ++b) planes[b].push_back(dd.value(i)[b]);
       }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "common/varint.hpp"
 #include "pipeline/mapping/object_delta.hpp"
 
 namespace semexp::pipeline {
@@ -27,15 +28,6 @@ Status DepthHistoryConfig::validate() const {
 }
 
 namespace {
-void put_varint(std::vector<uint8_t>& o, uint64_t v) {
-  while (v >= 0x80) {
-    o.push_back(uint8_t(v | 0x80));
-    v >>= 7;
-  }
-  o.push_back(uint8_t(v));
-}
-uint64_t zigzag(int64_t v) { return (uint64_t(v) << 1) ^ uint64_t(v >> 63); }
-int64_t unzigzag(uint64_t v) { return int64_t(v >> 1) ^ -int64_t(v & 1); }
 bool get_varint(const std::vector<uint8_t>& b, size_t* pos, uint64_t* out) {
   uint64_t v = 0;
   for (int shift = 0; shift < 64 && *pos < b.size(); shift += 7) {

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <string>
 
+#include "common/varint.hpp"
+
 namespace semexp::pipeline {
 
 namespace {
@@ -32,14 +34,6 @@ Status corrupt(size_t offset, const std::string& what) {
   return error(ErrorCode::kCorrupt, "map delta: offset " + std::to_string(offset) + ": " + what);
 }
 }  // namespace
-
-void put_varint(std::vector<uint8_t>& out, uint64_t v) {
-  while (v >= 0x80) {
-    out.push_back(uint8_t(v) | 0x80);
-    v >>= 7;
-  }
-  out.push_back(uint8_t(v));
-}
 
 DeltaWriter::DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size,
                          uint32_t group_shift)
@@ -101,13 +95,7 @@ std::vector<uint8_t> DeltaWriter::finish() {
   const size_t head = out.size();
   out.resize(head + 20 * groups.size() + low_bytes * n + n * value_size_);
   uint8_t* p = out.data() + head;
-  auto varint = [&p](uint64_t v) {
-    while (v >= 0x80) {
-      *p++ = uint8_t(v) | 0x80;
-      v >>= 7;
-    }
-    *p++ = uint8_t(v);
-  };
+  auto varint = [&p](uint64_t v) { p = write_varint(p, v); };
   uint64_t prev_hi = 0;
   for (const auto& [hi, cnt] : groups) {
     varint(hi - prev_hi);

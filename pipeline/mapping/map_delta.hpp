@@ -23,11 +23,9 @@
 
 #include "common/fnv1a.hpp"
 #include "common/result.hpp"
+#include "common/varint.hpp"
 
 namespace semexp::pipeline {
-
-// Appends v as an unsigned LEB128 varint.
-void put_varint(std::vector<uint8_t>& out, uint64_t v);
 
 // Collects entries and writes the payload. Not thread safe.
 class DeltaWriter {

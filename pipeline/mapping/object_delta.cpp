@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <cstring>
 
+#include "common/varint.hpp"
+
 namespace semexp::pipeline {
 namespace {
 
@@ -19,13 +21,6 @@ void put_f32(std::vector<uint8_t>& o, float f) {
   std::memcpy(&u, &f, 4);
   put_u32(o, u);
 }
-void put_varint(std::vector<uint8_t>& o, uint64_t v) {
-  while (v >= 0x80) {
-    o.push_back(uint8_t(v | 0x80));
-    v >>= 7;
-  }
-  o.push_back(uint8_t(v));
-}
 // Whether an ObjectVoxel's bytes are its delta record as they are (little endian, no padding).
 constexpr bool kVoxelIsRecord =
     std::endian::native == std::endian::little && sizeof(ObjectVoxel) == 10 &&
@@ -33,9 +28,6 @@ constexpr bool kVoxelIsRecord =
     offsetof(ObjectVoxel, min_distance_mm) == 4 && offsetof(ObjectVoxel, colour) == 6 &&
     offsetof(ObjectVoxel, foreground) == 9 && sizeof(Rgb8) == 3 && offsetof(Rgb8, r) == 0 &&
     offsetof(Rgb8, g) == 1 && offsetof(Rgb8, b) == 2;
-
-uint64_t zigzag(int64_t v) { return (uint64_t(v) << 1) ^ uint64_t(v >> 63); }
-int64_t unzigzag(uint64_t v) { return int64_t(v >> 1) ^ -int64_t(v & 1); }
 
 // Bounds-checked reader over untrusted bytes.
 struct Reader {
@@ -116,13 +108,7 @@ std::vector<uint8_t> encode_changed_blocks(const std::vector<const ObjectMap::Bl
   // varints of at most 5 bytes and the 64-byte mask, 10 bytes per voxel), cut to size after.
   std::vector<uint8_t> o(10 + blocks.size() * (15 + ObjectMap::kBlockVoxels / 8) + bits * 10);
   uint8_t* q = o.data();
-  auto varint = [&q](uint64_t v) {
-    while (v >= 0x80) {
-      *q++ = uint8_t(v | 0x80);
-      v >>= 7;
-    }
-    *q++ = uint8_t(v);
-  };
+  auto varint = [&q](uint64_t v) { q = write_varint(q, v); };
   varint(blocks.size());
   Eigen::Vector3i prev = Eigen::Vector3i::Zero();
   for (const ObjectMap::Block* b : blocks) {
