@@ -36,9 +36,8 @@ Status corrupt(size_t offset, const std::string& what) {
 }  // namespace
 
 DeltaWriter::DeltaWriter(uint32_t kind, uint64_t sequence, uint32_t value_size,
-                         uint32_t group_shift)
-    : kind_(kind), sequence_(sequence), value_size_(value_size), group_shift_(group_shift) {
-  assert(value_size > 0 && value_size <= kMaxValueSize && group_shift < 64);
+                         uint32_t group_shift) {
+  reset(kind, sequence, value_size, group_shift);
 }
 
 void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,

@@ -44,10 +44,10 @@ class DeltaWriter {
   std::vector<uint8_t> finish();
 
  private:
-  uint32_t kind_;
-  uint64_t sequence_;
-  uint32_t value_size_;
-  uint32_t group_shift_;
+  uint32_t kind_ = 0;
+  uint64_t sequence_ = 0;
+  uint32_t value_size_ = 1;
+  uint32_t group_shift_ = 0;
   std::vector<uint64_t> keys_;
   std::vector<uint8_t> values_;
   std::vector<uint8_t> header_;
