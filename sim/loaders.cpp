@@ -438,6 +438,16 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
 
 Result<Scene> load_scene(const std::string& path, const LoadOptions& options) {
   std::error_code ec;
+  // A relative path that is not there from the working directory is also looked for in the
+  // folder above the executable's (the checkout, for build/semexp): the bundled scenes, and
+  // the scene a log names, load from anywhere. Errors name the path as given.
+  if (!path.empty() && fs::path(path).is_relative() && !fs::exists(path, ec)) {
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      const fs::path beside = exe.parent_path().parent_path() / path;
+      if (fs::exists(beside, ec)) return load_scene(beside.string(), options);
+    }
+  }
   if (fs::is_directory(path, ec)) {
     std::vector<fs::path> plys, houses;
     for (const auto& e : fs::directory_iterator(path, ec)) {

@@ -35,14 +35,16 @@ fs::path scratch() {
   return dir;
 }
 
-CliRun semexp(const std::vector<std::string>& args, const fs::path& dir) {
+// Runs the built binary with `args` in `cwd` (the checkout unless told), output in `dir`.
+CliRun semexp(const std::vector<std::string>& args, const fs::path& dir,
+              const fs::path& cwd = SEMEXP_SOURCE_DIR) {
   const std::string binary = SEMEXP_BINARY_DIR "/semexp";
   if (!fs::exists(binary)) {
     ADD_FAILURE() << binary << " is missing: build the `semexp` target first";
     return {};
   }
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  std::string cmd = "cd " + quote(SEMEXP_SOURCE_DIR) + " && " + quote(binary);
+  std::string cmd = "cd " + quote(cwd.string()) + " && " + quote(binary);
   for (const auto& a : args) {
     cmd += ' ';
     cmd += quote(a);
@@ -67,6 +69,19 @@ fs::path record_short_flight(const fs::path& dir) {
       semexp({"record", "--quiet", "--seed", "3", "--max-time", "4", "-o", p.string()}, dir);
   EXPECT_EQ(r.code, 0) << r.err;
   return p;
+}
+
+TEST(CliScene, TheBundledSceneLoadsFromAnyWorkingDirectory) {
+  // The default scene is a path relative to the checkout; from another folder it is found
+  // beside the executable (build/semexp), and a missing one is named as given.
+  const fs::path dir = scratch();
+  const CliRun ok = semexp({"scene", "info", "data/scenes/aws_small_house"}, dir, dir);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("chair"), std::string::npos) << ok.out;
+  const CliRun missing = semexp({"scene", "info", "data/scenes/no_such_scene"}, dir, dir);
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.err.find("data/scenes/no_such_scene: no such file"), std::string::npos)
+      << missing.err;
 }
 
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
