@@ -216,14 +216,13 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
   const PinholeCamera& cam = frame.camera;
   const Eigen::Vector3f o_W = frame.T_WC.translation();
   // The camera rays' x and y per column and row, as ray_C() computes them.
-  ray_x_.resize(size_t(std::max(x1 - x0, 0)));
-  ray_y_.resize(size_t(std::max(y1 - y0, 0)));
-  for (int x = x0; x < x1; ++x) ray_x_[size_t(x - x0)] = (float(x) - cam.cx) / cam.fx;
-  for (int y = y0; y < y1; ++y) ray_y_[size_t(y - y0)] = (float(y) - cam.cy) / cam.fy;
+  std::vector<float> ray_x(size_t(std::max(x1 - x0, 0))), ray_y(size_t(std::max(y1 - y0, 0)));
+  for (int x = x0; x < x1; ++x) ray_x[size_t(x - x0)] = (float(x) - cam.cx) / cam.fx;
+  for (int y = y0; y < y1; ++y) ray_y[size_t(y - y0)] = (float(y) - cam.cy) / cam.fy;
   auto point = [&](int x, int y, Eigen::Vector3f* p) {
     const float d = frame.depth.at(x, y);
     if (!(d >= cam.d_min && d <= cam.d_max)) return false;
-    *p = frame.T_WC * (d * Eigen::Vector3f(ray_x_[size_t(x - x0)], ray_y_[size_t(y - y0)], 1.0f));
+    *p = frame.T_WC * (d * Eigen::Vector3f(ray_x[size_t(x - x0)], ray_y[size_t(y - y0)], 1.0f));
     return true;
   };
   if (new_object) {

@@ -203,7 +203,6 @@ class ObjectMap {
   uint8_t foreground_min_;  // foreground_threshold in fixed point (rounded up)
   int surface_tsdf_max_;    // one voxel in fixed-point TSDF units
   uint64_t revision_ = next_revision();
-  std::vector<float> ray_x_, ray_y_;  // scratch of allocate_from_frame()
 };
 
 // Packs a block coordinate (each axis within +-2^20) into a hash key.
