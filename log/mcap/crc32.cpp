@@ -1,8 +1,9 @@
 // CRC-32 (IEEE 802.3, reflected, as zlib's crc32): the write and read paths checksum every byte
 // twice (chunk contents and data section), so this is on the hot path. On x86-64 with PCLMULQDQ
 // it folds 64 bytes per step with carry-less multiplication (Intel, "Fast CRC Computation for
-// Generic Polynomials Using PCLMULQDQ Instruction", 2009); elsewhere it uses slicing-by-8
-// tables. tests/log_mcap/crc32_test.cpp checks both against zlib.
+// Generic Polynomials Using PCLMULQDQ Instruction", 2009), 256 bytes per step with VPCLMULQDQ on
+// 512-bit registers where the CPU has AVX-512; elsewhere it uses slicing-by-8 tables.
+// tests/log_mcap/crc32_test.cpp checks each against zlib.
 #include <array>
 #include <cstdint>
 #include <cstring>
@@ -72,16 +73,19 @@ __attribute__((target("pclmul,sse4.1"))) inline __m128i fold_step(__m128i x, __m
   return _mm_xor_si128(_mm_xor_si128(lo, hi), next);
 }
 
-// n >= 64 and a multiple of 16; c is the inverted state.
-__attribute__((target("pclmul,sse4.1"))) uint32_t fold(uint32_t c, const uint8_t* p, size_t n) {
-  __m128i x1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-  __m128i x2 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16));
-  __m128i x3 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 32));
-  __m128i x4 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 48));
-  x1 = _mm_xor_si128(x1, _mm_cvtsi32_si128(static_cast<int>(c)));
+// The four 128-bit states after 64 bytes at p (c is the inverted state before them).
+__attribute__((target("pclmul,sse4.1"))) void fold_start(uint32_t c, const uint8_t* p,
+                                                         __m128i x[4]) {
+  for (int i = 0; i < 4; ++i) x[i] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * i));
+  x[0] = _mm_xor_si128(x[0], _mm_cvtsi32_si128(static_cast<int>(c)));
+}
+
+// From the four states x after some 64-byte blocks, the n bytes at p (a multiple of 16) to the
+// CRC's inverted state.
+__attribute__((target("pclmul,sse4.1"))) uint32_t fold(const __m128i x[4], const uint8_t* p,
+                                                       size_t n) {
+  __m128i x1 = x[0], x2 = x[1], x3 = x[2], x4 = x[3];
   __m128i k = _mm_load_si128(reinterpret_cast<const __m128i*>(kK1K2));
-  p += 64;
-  n -= 64;
   while (n >= 64) {
     x1 = fold_step(x1, k, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
     x2 = fold_step(x2, k, _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16)));
@@ -117,6 +121,58 @@ __attribute__((target("pclmul,sse4.1"))) uint32_t fold(uint32_t c, const uint8_t
   return static_cast<uint32_t>(_mm_extract_epi32(x1, 1));
 }
 
+// The same fold on 512-bit registers (VPCLMULQDQ, AVX-512), where the CPU has them: four of
+// them fold 256 bytes per step (kK1K2's constants for 2048 bits instead of 512), then fold into
+// one another by 64 bytes (kK1K2) and leave the four 128-bit states that fold() goes on from.
+// n >= 256 and a multiple of 64.
+// Both pairs in each of a register's four lanes.
+alignas(64) const uint64_t kK2048x4[8] = {0x011542778aull, 0x01322d1430ull, 0x011542778aull,
+                                          0x01322d1430ull, 0x011542778aull, 0x01322d1430ull,
+                                          0x011542778aull, 0x01322d1430ull};
+alignas(64) const uint64_t kK1K2x4[8] = {0x0154442bd4ull, 0x01c6e41596ull, 0x0154442bd4ull,
+                                         0x01c6e41596ull, 0x0154442bd4ull, 0x01c6e41596ull,
+                                         0x0154442bd4ull, 0x01c6e41596ull};
+
+__attribute__((target("avx512f,vpclmulqdq"))) inline __m512i fold512(__m512i x, __m512i k,
+                                                                     __m512i next) {
+  const __m512i lo = _mm512_clmulepi64_epi128(x, k, 0x00);
+  const __m512i hi = _mm512_clmulepi64_epi128(x, k, 0x11);
+  return _mm512_ternarylogic_epi64(lo, hi, next, 0x96);  // lo ^ hi ^ next
+}
+
+__attribute__((target("avx512f,vpclmulqdq"))) void fold_wide(uint32_t c, const uint8_t* p, size_t n,
+                                                             __m128i x[4]) {
+  __m512i a0 = _mm512_loadu_si512(p), a1 = _mm512_loadu_si512(p + 64);
+  __m512i a2 = _mm512_loadu_si512(p + 128), a3 = _mm512_loadu_si512(p + 192);
+  a0 = _mm512_xor_si512(a0, _mm512_castsi128_si512(_mm_cvtsi32_si128(static_cast<int>(c))));
+  const __m512i k4 = _mm512_load_si512(kK2048x4);
+  p += 256;
+  n -= 256;
+  while (n >= 256) {
+    a0 = fold512(a0, k4, _mm512_loadu_si512(p));
+    a1 = fold512(a1, k4, _mm512_loadu_si512(p + 64));
+    a2 = fold512(a2, k4, _mm512_loadu_si512(p + 128));
+    a3 = fold512(a3, k4, _mm512_loadu_si512(p + 192));
+    p += 256;
+    n -= 256;
+  }
+  const __m512i k1 = _mm512_load_si512(kK1K2x4);
+  a1 = fold512(a0, k1, a1);
+  a2 = fold512(a1, k1, a2);
+  a3 = fold512(a2, k1, a3);
+  while (n >= 64) {
+    a3 = fold512(a3, k1, _mm512_loadu_si512(p));
+    p += 64;
+    n -= 64;
+  }
+  _mm512_storeu_si512(x, a3);
+}
+
+bool have_vpclmul512() {
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("vpclmulqdq");
+  return yes;
+}
+
 bool have_pclmul() {
   static const bool yes = __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse4.1");
   return yes;
@@ -136,7 +192,15 @@ uint32_t crc32_update(uint32_t crc, std::span<const uint8_t> data) {
 #if defined(__x86_64__)
   if (n >= 64 && have_pclmul()) {
     const size_t bulk = n & ~size_t{15};
-    c = fold(c, p, bulk);
+    __m128i x[4];
+    size_t done = 64;
+    if (bulk >= 512 && have_vpclmul512()) {
+      done = bulk & ~size_t{63};
+      fold_wide(c, p, done, x);
+    } else {
+      fold_start(c, p, x);
+    }
+    c = fold(x, p + done, bulk - done);
     p += bulk;
     n -= bulk;
   }

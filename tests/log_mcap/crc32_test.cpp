@@ -1,5 +1,6 @@
-// CRC-32 against zlib's crc32 (the reference), every length and alignment up to 300 bytes and
-// random large inputs, incremental updates included.
+// CRC-32 against zlib's crc32 (the reference), every length and alignment up to 300 bytes, every
+// length from 440 to 1400 bytes (the 512-bit fold) and random large inputs, incremental updates
+// included.
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -24,6 +25,23 @@ TEST(Crc32, MatchesZlibForEveryLengthAndAlignment) {
       std::span<const uint8_t> d(buf.data() + off, n);
       ASSERT_EQ(crc32(d), zlib_crc(d)) << off << "+" << n;
       ASSERT_EQ(crc32_portable(0, d), zlib_crc(d)) << off << "+" << n;
+    }
+  }
+}
+
+// Inputs of 512 bytes and more take the 512-bit fold where the CPU has one: every length
+// around its block sizes (256-byte steps, 64-byte tail, 16-byte and bytewise rest).
+TEST(Crc32, MatchesZlibForEveryLengthOfTheWideFold) {
+  std::mt19937_64 rng(3);
+  std::vector<uint8_t> buf(1400);
+  for (auto& b : buf) b = static_cast<uint8_t>(rng());
+  for (size_t off = 0; off < 4; ++off) {
+    for (size_t n = 440; n + off <= 1400; ++n) {
+      std::span<const uint8_t> d(buf.data() + off, n);
+      ASSERT_EQ(crc32(d), zlib_crc(d)) << off << "+" << n;
+      ASSERT_EQ(crc32_update(0x12345678u, d),
+                static_cast<uint32_t>(::crc32(0x12345678u, d.data(), static_cast<uInt>(n))))
+          << off << "+" << n;
     }
   }
 }
