@@ -121,11 +121,7 @@ __attribute__((target("pclmul,sse4.1"))) uint32_t fold(const __m128i x[4], const
   return static_cast<uint32_t>(_mm_extract_epi32(x1, 1));
 }
 
-// The same fold on 512-bit registers (VPCLMULQDQ, AVX-512), where the CPU has them: four of
-// them fold 256 bytes per step (kK1K2's constants for 2048 bits instead of 512), then fold into
-// one another by 64 bytes (kK1K2) and leave the four 128-bit states that fold() goes on from.
-// n >= 256 and a multiple of 64.
-// Both pairs in each of a register's four lanes.
+// kK1K2 and its counterpart for 2048 bits, in each of a 512-bit register's four lanes.
 alignas(64) const uint64_t kK2048x4[8] = {0x011542778aull, 0x01322d1430ull, 0x011542778aull,
                                           0x01322d1430ull, 0x011542778aull, 0x01322d1430ull,
                                           0x011542778aull, 0x01322d1430ull};
@@ -140,6 +136,10 @@ __attribute__((target("avx512f,vpclmulqdq"))) inline __m512i fold512(__m512i x, 
   return _mm512_ternarylogic_epi64(lo, hi, next, 0x96);  // lo ^ hi ^ next
 }
 
+// The same fold on 512-bit registers (VPCLMULQDQ, AVX-512), where the CPU has them: four of
+// them fold 256 bytes per step (kK1K2's constants for 2048 bits instead of 512), then fold into
+// one another by 64 bytes (kK1K2) and leave the four 128-bit states that fold() goes on from.
+// n >= 256 and a multiple of 64.
 __attribute__((target("avx512f,vpclmulqdq"))) void fold_wide(uint32_t c, const uint8_t* p, size_t n,
                                                              __m128i x[4]) {
   __m512i a0 = _mm512_loadu_si512(p), a1 = _mm512_loadu_si512(p + 64);
