@@ -144,7 +144,8 @@ __attribute__((target("avx512f,vpclmulqdq"))) void fold_wide(uint32_t c, const u
                                                              __m128i x[4]) {
   __m512i a0 = _mm512_loadu_si512(p), a1 = _mm512_loadu_si512(p + 64);
   __m512i a2 = _mm512_loadu_si512(p + 128), a3 = _mm512_loadu_si512(p + 192);
-  a0 = _mm512_xor_si512(a0, _mm512_castsi128_si512(_mm_cvtsi32_si128(static_cast<int>(c))));
+  // c in the lowest 32 bits, zero elsewhere.
+  a0 = _mm512_xor_si512(a0, _mm512_maskz_mov_epi32(1, _mm512_set1_epi32(static_cast<int>(c))));
   const __m512i k4 = _mm512_load_si512(kK2048x4);
   p += 256;
   n -= 256;
