@@ -699,6 +699,35 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       const Eigen::Vector3f centre = p0_W + Eigen::Vector3f::Constant(3.5f * res);
       if ((centre - t_WC).squaredNorm() > near_camera2) return;
     }
+    if (!hit) {
+      // A coarse block held clamped free that only sees misses keeps its log-odds, colour and
+      // weight in every voxel; only ranges can fall. Expanded, updated and collapsed again, it
+      // would come back to one coarse value: the same value when no range falls, else the
+      // smallest range (with the colour of its voxels when all 512 fell to that same range).
+      // That value is made here directly.
+      const uint32_t bi = m.find_block(bk);
+      if (bi != BlockHash::kNone && m.blocks[bi].slab < 0 && m.blocks[bi].coarse.lo == m.min_q &&
+          m.is_free(m.blocks[bi].coarse)) {
+        Block& b = m.blocks[bi];
+        const Voxel old = b.coarse;
+        uint16_t dmin = old.dist, dmax = 0;
+        bool all = true;
+        for (const Decision& d : dec) {
+          if (d.delta == 0) {
+            all = false;
+            continue;
+          }
+          const uint16_t nd = std::min(old.dist, d.dist);
+          dmin = std::min(dmin, nd);
+          dmax = std::max(dmax, nd);
+        }
+        if (dmin == old.dist) return;  // every voxel as it was
+        b.coarse = all && dmin == dmax ? Voxel{old.lo, dmin, old.rgb, old.meta}
+                                       : Voxel{old.lo, dmin, Rgb8{}, kObservedBit};
+        m.finish_coarse_edit(bi, old);
+        return;
+      }
+    }
     const uint32_t bi = m.get_or_create(bk);
     Block& b = m.blocks[bi];
     const bool was_fine = b.slab >= 0;
@@ -714,6 +743,8 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       if (m.apply_update(vox[idx], d.delta, d.dist, col))
         m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
     }
+    // A fine block left as it was stays as it was: it did not collapse after its last change.
+    if (was_fine && m.entries.size() == begin) return;
     m.finish_fine_edit(bi, was_fine, old, begin);
   };
 
@@ -749,6 +780,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
             m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
         }
       }
+    if (m.entries.size() == begin) return;  // as it was: see fine_block
     m.finish_fine_edit(bi, true, b.coarse, begin);
   };
 
