@@ -663,16 +663,19 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       cut = (cut_any[0] | cut_any[1] | cut_any[2] | cut_any[3]) != 0;
     }
     // Pass 2: the update of each voxel that projects into the image.
+    const float* const near_px = near.data();
+    const float* const far_px = far.data();
+    const int16_t miss_q = m.miss_q, hit_q = m.hit_q;
     for (int idx = 0; idx < kBlockVoxels; ++idx) {
       Decision& d = dec[size_t(idx)];
       d.delta = 0;
       const int32_t pix = pixel[size_t(idx)];
       if (pix < 0) continue;
       const float pz = depth_z[size_t(idx)];
-      if (pz < near[size_t(pix)]) {
-        d.delta = m.miss_q;
-      } else if (pz <= far[size_t(pix)]) {
-        d.delta = m.hit_q;
+      if (pz < near_px[pix]) {
+        d.delta = miss_q;
+      } else if (pz <= far_px[pix]) {
+        d.delta = hit_q;
         hit = true;
       } else {
         continue;
