@@ -259,22 +259,18 @@ double OccupancyMap::explored_volume(const Eigen::AlignedBox3f& bounds) const {
       (bounds.min() * m.inv_res - Eigen::Vector3f::Constant(0.5f)).array().ceil().cast<int>();
   const Eigen::Vector3i k1 =
       (bounds.max() * m.inv_res - Eigen::Vector3f::Constant(0.5f)).array().floor().cast<int>();
+  // Known voxels are the clear bits of each block's unknown mask (bit x + 8 y of word z), kept
+  // up to date with every edit, coarse blocks included.
   uint64_t count = 0;
   for (const Block& b : m.blocks) {
     if (!b.any_observed) continue;
     const Eigen::Vector3i lo = (k0 - b.key * 8).cwiseMax(0), hi = (k1 - b.key * 8).cwiseMin(7);
     if ((lo.array() > hi.array()).any()) continue;
-    if (b.slab < 0) {
-      if (m.state(b.coarse) != Occupancy::kUnknown)
-        count += uint64_t(hi.x() - lo.x() + 1) * uint64_t(hi.y() - lo.y() + 1) *
-                 uint64_t(hi.z() - lo.z() + 1);
-      continue;
-    }
-    const Voxel* vox = m.fine(b);
+    const uint64_t row = ((uint64_t(1) << (hi.x() - lo.x() + 1)) - 1) << lo.x();
+    uint64_t window = 0;
+    for (int y = lo.y(); y <= hi.y(); ++y) window |= row << (8 * y);
     for (int z = lo.z(); z <= hi.z(); ++z)
-      for (int y = lo.y(); y <= hi.y(); ++y)
-        for (int x = lo.x(); x <= hi.x(); ++x)
-          count += m.state(vox[voxel_index(x, y, z)]) != Occupancy::kUnknown;
+      count += uint64_t(std::popcount(~b.unknown[size_t(z)] & window));
   }
   return double(count) * double(m.res) * double(m.res) * double(m.res);
 }
