@@ -300,9 +300,56 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
   refresh_masks(bi);
 }
 
+void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end) {
+  Block& b = blocks[bi];
+  BlockMask fr = b.free, un = b.unknown;
+  bool any = b.any_observed;
+  int16_t max_lo = any ? b.max_lo : std::numeric_limits<int16_t>::min();
+  for (uint32_t i = begin; i < end; ++i) {
+    const Voxel& was = entries[i].old;
+    const Voxel& now = entries[i].v;
+    // The block's largest log-odds may have fallen, or a voxel become unobserved: only a scan
+    // of every voxel tells.
+    if (was.observed() && (!now.observed() || (was.lo == b.max_lo && now.lo < was.lo))) {
+      refresh_masks(bi);
+      return;
+    }
+    const unsigned vi = entries[i].sub - 512u;
+    const uint64_t bit = uint64_t(1) << (vi & 63);
+    const Occupancy s = state(now);
+    fr[vi >> 6] = s == Occupancy::kFree ? fr[vi >> 6] | bit : fr[vi >> 6] & ~bit;
+    un[vi >> 6] = s == Occupancy::kUnknown ? un[vi >> 6] | bit : un[vi >> 6] & ~bit;
+    if (now.observed()) {
+      any = true;
+      max_lo = std::max(max_lo, now.lo);
+    }
+  }
+  if (!b.summary_stale) {
+    b.summary_stale = true;
+    summary_dirty.push_back(bi);
+  }
+  if (fr != b.free || un != b.unknown) class_dirty.push_back(bi);
+  b.free = fr;
+  b.unknown = un;
+  b.all_free = fr == kMaskAll;
+  b.any_observed = any;
+  b.max_lo = any ? max_lo : int16_t(0);
+}
+
 void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old,
                                           uint32_t entry_begin) {
   Block& b = blocks[bi];
+  const uint64_t morton = block_morton(b.key.x(), b.key.y(), b.key.z());
+  update_masks(bi, entry_begin, uint32_t(entries.size()));
+  // A block collapses only when its voxels are all free or all the same, so all in one state:
+  // a block of mixed states stays as it is.
+  const bool one_state =
+      b.free == kMaskAll || b.unknown == kMaskAll || (mask_empty(b.free) && mask_empty(b.unknown));
+  if (!one_state) {
+    if (entries.size() > entry_begin)
+      groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
+    return;
+  }
   const Voxel* v = fine(b);
   // Collapse to one coarse value when every voxel is the same, or every voxel is clamped free
   // (then the block keeps the smallest range of its voxels: free space needs no finer one).
@@ -317,7 +364,6 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   }
   // Free-space ranges are per voxel: such blocks collapse only when clamped.
   all_free = all_free && (lmax == min_q || (!config.free_space_distance && lmax <= coarsen_max_q));
-  const uint64_t morton = block_morton(b.key.x(), b.key.y(), b.key.z());
   if (same || all_free) {
     Voxel c = v[0];
     if (!same) c = Voxel{lmax, dmin, Rgb8{}, kObservedBit};
@@ -328,10 +374,10 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
       entries.push_back({0, c});
       groups.push_back({morton, bi, entry_begin, entry_begin + 1});
     }
+    refresh_masks(bi);
   } else if (entries.size() > entry_begin) {
     groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
   }
-  refresh_masks(bi);
 }
 
 void OccupancyMap::Impl::update_frontiers() {

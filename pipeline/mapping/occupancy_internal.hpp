@@ -371,6 +371,10 @@ struct OccupancyMap::Impl {
   void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin);
   void finish_coarse_edit(uint32_t bi, const Voxel& old);
   void refresh_masks(uint32_t bi);
+  // refresh_masks after the edits entries[begin, end) of block bi's fine voxels, from the
+  // block's current masks (those of its coarse value for a block just expanded) and the edited
+  // voxels alone where that gives the same result.
+  void update_masks(uint32_t bi, uint32_t begin, uint32_t end);
   void update_frontiers();
   // The delta of the changes since the last one; `camera_W` is the position ranges were
   // measured from and `colour` whether the frame had colour (kind 4's header).
