@@ -305,15 +305,15 @@ void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end)
   BlockMask fr = b.free, un = b.unknown;
   bool any = b.any_observed;
   int16_t max_lo = any ? b.max_lo : std::numeric_limits<int16_t>::min();
+  bool max_fell = false;  // the voxel holding the largest log-odds now has less
   for (uint32_t i = begin; i < end; ++i) {
     const Voxel& was = entries[i].old;
     const Voxel& now = entries[i].v;
-    // The block's largest log-odds may have fallen, or a voxel become unobserved: only a scan
-    // of every voxel tells.
-    if (was.observed() && (!now.observed() || (was.lo == b.max_lo && now.lo < was.lo))) {
+    if (was.observed() && !now.observed()) {  // never after an update: the full scan
       refresh_masks(bi);
       return;
     }
+    max_fell = max_fell || (was.observed() && was.lo == b.max_lo && now.lo < was.lo);
     const unsigned vi = entries[i].sub - 512u;
     const uint64_t bit = uint64_t(1) << (vi & 63);
     const Occupancy s = state(now);
@@ -323,6 +323,12 @@ void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end)
       any = true;
       max_lo = std::max(max_lo, now.lo);
     }
+  }
+  if (max_fell) {
+    const Voxel* v = fine(b);
+    max_lo = std::numeric_limits<int16_t>::min();
+    for (int i = 0; i < kBlockVoxels; ++i)
+      if (v[i].observed()) max_lo = std::max(max_lo, v[i].lo);
   }
   if (!b.summary_stale) {
     b.summary_stale = true;
