@@ -184,6 +184,10 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
     return error(ErrorCode::kBadInput, "depth history: pose is not finite and orthonormal");
   const int n = config_.width * config_.height;
   std::vector<uint32_t> total(size_t(n), 0), invalid(size_t(n), 0);
+  const int stride = config_.pixel_stride;
+  // Whether a looked-at pixel is invalid: without one, no direction gets marked and the pixels'
+  // directions need not be computed.
+  bool any_invalid = false;
   for (int y = 0; y < cam.height; ++y) {
     for (int x = 0; x < cam.width; ++x) {
       const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
@@ -191,12 +195,12 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
         return error(ErrorCode::kBadInput, "depth history: depth at pixel (" + std::to_string(x) +
                                                ", " + std::to_string(y) +
                                                ") is not finite and >= 0");
+      any_invalid = any_invalid || (d == 0.0f && x % stride == 0 && y % stride == 0);
     }
   }
-  const int stride = config_.pixel_stride;
   std::vector<float> ray_x;  // ray_C's x per looked-at column
   for (int x = 0; x < cam.width; x += stride) ray_x.push_back((float(x) - cam.cx) / cam.fx);
-  for (int y = 0; y < cam.height; y += stride) {
+  for (int y = 0; any_invalid && y < cam.height; y += stride) {
     const float ray_y = (float(y) - cam.cy) / cam.fy;
     for (size_t i = 0; i < ray_x.size(); ++i) {
       const int x = int(i) * stride;
