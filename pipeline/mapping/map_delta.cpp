@@ -1,5 +1,6 @@
 #include "pipeline/mapping/map_delta.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cstring>
 #include <string>
@@ -48,14 +49,21 @@ void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,
   value_size_ = value_size;
   group_shift_ = group_shift;
   keys_.clear();
-  values_.clear();
+  values_used_ = 0;
   header_.clear();
 }
 
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   assert(keys_.empty() || key > keys_.back());
   keys_.push_back(key);
-  values_.insert(values_.end(), value, value + value_size_);
+  if (values_used_ + value_size_ > values_.size())
+    values_.resize(std::max(2 * values_.size(), values_used_ + value_size_));
+  // The usual 8-byte value as one move.
+  if (value_size_ == 8)
+    std::memcpy(values_.data() + values_used_, value, 8);
+  else
+    std::memcpy(values_.data() + values_used_, value, value_size_);
+  values_used_ += value_size_;
 }
 
 std::vector<uint8_t> DeltaWriter::finish() {
@@ -116,7 +124,7 @@ std::vector<uint8_t> DeltaWriter::finish() {
     for (size_t i = 0; i < n; ++i) *dst++ = values_[i * value_size_ + b];
   out.resize(size_t(dst - out.data()));
   keys_.clear();
-  values_.clear();
+  values_used_ = 0;
   header_.clear();
   return out;
 }

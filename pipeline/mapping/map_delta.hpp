@@ -49,7 +49,8 @@ class DeltaWriter {
   uint32_t value_size_ = 1;
   uint32_t group_shift_ = 0;
   std::vector<uint64_t> keys_;
-  std::vector<uint8_t> values_;
+  std::vector<uint8_t> values_;  // the first values_used_ bytes hold the values added
+  size_t values_used_ = 0;
   std::vector<uint8_t> header_;
   std::vector<std::pair<uint64_t, uint64_t>> groups_;  // finish()'s scratch
 };
