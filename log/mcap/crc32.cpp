@@ -121,13 +121,14 @@ __attribute__((target("pclmul,sse4.1"))) uint32_t fold(const __m128i x[4], const
   return static_cast<uint32_t>(_mm_extract_epi32(x1, 1));
 }
 
-// kK1K2 and its counterpart for 2048 bits, in each of a 512-bit register's four lanes.
-alignas(64) const uint64_t kK2048x4[8] = {0x011542778aull, 0x01322d1430ull, 0x011542778aull,
-                                          0x01322d1430ull, 0x011542778aull, 0x01322d1430ull,
-                                          0x011542778aull, 0x01322d1430ull};
-alignas(64) const uint64_t kK1K2x4[8] = {0x0154442bd4ull, 0x01c6e41596ull, 0x0154442bd4ull,
-                                         0x01c6e41596ull, 0x0154442bd4ull, 0x01c6e41596ull,
-                                         0x0154442bd4ull, 0x01c6e41596ull};
+// kK1K2's counterpart for 2048 bits (the 512-bit fold's step).
+alignas(16) const uint64_t kK2048[2] = {0x011542778aull, 0x01322d1430ull};
+
+// A pair of constants in each of a 512-bit register's four 128-bit lanes.
+__attribute__((target("avx512f"))) inline __m512i lanes4(const uint64_t k[2]) {
+  return _mm512_set4_epi64(static_cast<long long>(k[1]), static_cast<long long>(k[0]),
+                           static_cast<long long>(k[1]), static_cast<long long>(k[0]));
+}
 
 __attribute__((target("avx512f,vpclmulqdq"))) inline __m512i fold512(__m512i x, __m512i k,
                                                                      __m512i next) {
@@ -146,7 +147,7 @@ __attribute__((target("avx512f,vpclmulqdq"))) void fold_wide(uint32_t c, const u
   __m512i a2 = _mm512_loadu_si512(p + 128), a3 = _mm512_loadu_si512(p + 192);
   // c in the lowest 32 bits, zero elsewhere.
   a0 = _mm512_xor_si512(a0, _mm512_maskz_mov_epi32(1, _mm512_set1_epi32(static_cast<int>(c))));
-  const __m512i k4 = _mm512_load_si512(kK2048x4);
+  const __m512i k4 = lanes4(kK2048);
   p += 256;
   n -= 256;
   while (n >= 256) {
@@ -157,7 +158,7 @@ __attribute__((target("avx512f,vpclmulqdq"))) void fold_wide(uint32_t c, const u
     p += 256;
     n -= 256;
   }
-  const __m512i k1 = _mm512_load_si512(kK1K2x4);
+  const __m512i k1 = lanes4(kK1K2);
   a1 = fold512(a0, k1, a1);
   a2 = fold512(a1, k1, a2);
   a3 = fold512(a2, k1, a3);

@@ -16,35 +16,29 @@ uint32_t zlib_crc(std::span<const uint8_t> d) {
   return static_cast<uint32_t>(::crc32(0, d.data(), static_cast<uInt>(d.size())));
 }
 
-TEST(Crc32, MatchesZlibForEveryLengthAndAlignment) {
-  std::mt19937_64 rng(1);
-  std::vector<uint8_t> buf(400);
+// Every length in [from, to] at offsets 0 .. offsets - 1 of random bytes, from a zero and from
+// a nonzero starting CRC.
+void check_lengths(uint64_t seed, size_t offsets, size_t from, size_t to) {
+  std::mt19937_64 rng(seed);
+  std::vector<uint8_t> buf(to + offsets);
   for (auto& b : buf) b = static_cast<uint8_t>(rng());
-  for (size_t off = 0; off < 16; ++off) {
-    for (size_t n = 0; n + off <= 316; ++n) {
+  for (size_t off = 0; off < offsets; ++off) {
+    for (size_t n = from; n <= to; ++n) {
       std::span<const uint8_t> d(buf.data() + off, n);
       ASSERT_EQ(crc32(d), zlib_crc(d)) << off << "+" << n;
       ASSERT_EQ(crc32_portable(0, d), zlib_crc(d)) << off << "+" << n;
-    }
-  }
-}
-
-// Inputs of 512 bytes and more take the 512-bit fold where the CPU has one: every length
-// around its block sizes (256-byte steps, 64-byte tail, 16-byte and bytewise rest).
-TEST(Crc32, MatchesZlibForEveryLengthOfTheWideFold) {
-  std::mt19937_64 rng(3);
-  std::vector<uint8_t> buf(1400);
-  for (auto& b : buf) b = static_cast<uint8_t>(rng());
-  for (size_t off = 0; off < 4; ++off) {
-    for (size_t n = 440; n + off <= 1400; ++n) {
-      std::span<const uint8_t> d(buf.data() + off, n);
-      ASSERT_EQ(crc32(d), zlib_crc(d)) << off << "+" << n;
       ASSERT_EQ(crc32_update(0x12345678u, d),
                 static_cast<uint32_t>(::crc32(0x12345678u, d.data(), static_cast<uInt>(n))))
           << off << "+" << n;
     }
   }
 }
+
+TEST(Crc32, MatchesZlibForEveryLengthAndAlignment) { check_lengths(1, 16, 0, 300); }
+
+// Inputs of 512 bytes and more take the 512-bit fold where the CPU has one: every length
+// around its block sizes (256-byte steps, 64-byte tail, 16-byte and bytewise rest).
+TEST(Crc32, MatchesZlibForEveryLengthOfTheWideFold) { check_lengths(3, 4, 440, 1400); }
 
 TEST(Crc32, MatchesZlibOnLargeInputsAndIncrementally) {
   std::mt19937_64 rng(2);
