@@ -7,7 +7,7 @@
 // bench_objects_open3d.py uses for Open3D's ScalableTSDFVolume.
 //
 //   build/bench/objects/bench_objects [--frames N] [--objects K] [--min-pixels P] [--repo DIR]
-//                                     [--verbose 1]
+//                                     [--lanes 4|8|16] [--verbose 1]
 //
 // The last line is machine-readable: "RESULT ms_per_frame=<median> ...".
 
@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/depth_history.hpp"
 #include "pipeline/mapping/object_maps.hpp"
 
@@ -100,6 +101,7 @@ int main(int argc, char** argv) {
   std::string repo = SEMEXP_SOURCE_DIR;
   int n_frames = 100, k_objects = 10, min_pixels = 200;
   bool verbose = false;
+  int lanes = 16;  // the widest voxel projection the CPU has, up to this
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--frames")
@@ -110,6 +112,8 @@ int main(int argc, char** argv) {
       repo = argv[i + 1];
     else if (a == "--min-pixels")
       min_pixels = std::stoi(argv[i + 1]);
+    else if (a == "--lanes")
+      lanes = std::stoi(argv[i + 1]);
     else if (a == "--verbose")
       verbose = std::string(argv[i + 1]) == "1";
     else {
@@ -211,6 +215,7 @@ int main(int argc, char** argv) {
   mean_dets /= double(frames.size());
 
   // semexp's object maps.
+  std::printf("voxel projection: %d lanes\n", limit_projection_lanes(lanes));
   MatchingConfig mc;
   mc.min_mask_fraction = float(min_pixels) / float(320 * 240);
   ObjectMaps maps(ObjectMapConfig{}, mc);

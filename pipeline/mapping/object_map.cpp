@@ -4,9 +4,11 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 
+#include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/marching_cubes.hpp"
 #include "pipeline/mapping/project4.hpp"
 
@@ -282,7 +284,7 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
 }
 
 size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
-                            int x1, int y1) {
+                            int x1, int y1, std::vector<float>& scratch) {
   const int16_t kFreeTsdf = ObjectVoxel::quantize_tsdf(1.0f);
   const PinholeCamera& cam = frame.camera;
   const Eigen::Isometry3f T_CW = frame.T_WC.inverse();
@@ -308,13 +310,22 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
   // And the smallest (infinity = none): a block wholly more than the truncation in front of
   // every depth in its footprint only sees free measurements.
   std::vector<float> tile_min(size_t(tw) * size_t(th), std::numeric_limits<float>::infinity());
+  // The depth each pixel of the box gives the update, -infinity where it gives none (labelled
+  // skip, or invalid depth), at index 1 + pixel; index 0 (pixel -1, outside the box) is
+  // -infinity too. A voxel is then behind its pixel's depth, or has none, by one comparison.
+  const float kNone = -std::numeric_limits<float>::infinity();
+  scratch.resize(labels.data.size() + 1);
+  float* const depth_at = scratch.data() + 1;
+  scratch[0] = kNone;
   for (int y = y0; y < y1; ++y) {
     const size_t row = size_t(y) * size_t(labels.width);
     float* trow = &tile_max[size_t((y - y0) / kTile) * size_t(tw)];
     for (int x = x0; x < x1; ++x) {
+      depth_at[row + size_t(x)] = kNone;
       if (labels.data[row + size_t(x)] == uint8_t(PixelLabel::kSkip)) continue;
       const float d = frame.depth.data[row + size_t(x)];
       if (!(d >= cam.d_min && d <= cam.d_max)) continue;
+      depth_at[row + size_t(x)] = d;
       float& t = trow[(x - x0) / kTile];
       t = std::max(t, d);
       float& t_min = tile_min[size_t(&t - tile_max.data())];
@@ -322,9 +333,10 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
     }
   }
 
-  // Per-voxel projections of one block (pass 1 below).
-  alignas(16) std::array<int32_t, kBlockVoxels> pixel;
-  alignas(16) std::array<float, kBlockVoxels> px, py, pz;
+  ObjectBlockProjection proj;  // of one block (pass 1 below)
+  static_assert(kBlockVoxels == kProjectedVoxels);
+  static_assert(offsetof(ObjectVoxel, tsdf) == 0 && offsetof(ObjectVoxel, weight) == 2,
+                "the projection reads a voxel's TSDF and weight as its first four bytes");
   for (auto& bp : blocks_) {
     Block& blk = *bp;
     const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * kBlockSize);
@@ -365,95 +377,76 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       continue;
     }
     const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
-    // Pass 1, four voxels at a time (project4): the nearest pixel inside the block's pixel box,
-    // or -1; bx0, by0 >= 0, so truncation is floor for every accepted value.
-    static_assert(kBlockSize == 8);
+    // Pass 1, the voxels of the block at once (block_projection.hpp): each voxel's pixel, range
+    // and signed distance, and which voxels the update may change. sdf = (d - z) |p| / z is
+    // (d - z) times a factor >= 1 up to a few rounding errors: the voxels it would put behind
+    // the band, or in front of it where the voxel is held free, are found from d - z alone,
+    // with a margin far above those errors. A voxel already held at the truncation distance
+    // (free) that is measured free again is left as it is: counting such measurements in its
+    // weight would change every voxel in front of the surface at every frame (the deltas) and
+    // only make a later surface measurement there move it more slowly.
     {
-      const float sx[3] = {dx.x(), dx.y(), dx.z()};
-      const V4f fx0 = V4f{} + float(bx0), fx1 = V4f{} + float(bx1);
-      const V4f fy0 = V4f{} + float(by0), fy1 = V4f{} + float(by1);
-      for (int zy = 0; zy < 64; ++zy) {
-        const Eigen::Vector3f row = base + float(zy >> 3) * dz + float(zy & 7) * dy;
-        const float r3[3] = {row.x(), row.y(), row.z()};
-        for (int half = 0; half < 2; ++half) {
-          const Projected4 q =
-              project4(r3, sx, float(4 * half), cam.fx, cam.fy, cam.cx, cam.cy, 1e-4f);
-          const V4f fu = q.u + 0.5f, fv = q.v + 0.5f;
-          const V4i in = q.front & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
-          // Converted only inside the box (elsewhere 0): no conversion or index overflows.
-          const V4i iu = __builtin_convertvector(in ? fu : V4f{}, V4i);
-          const V4i iv = __builtin_convertvector(in ? fv : V4f{}, V4i);
-          const V4i pix = in ? iv * int32_t(labels.width) + iu : V4i{} - 1;
-          const size_t at = size_t(8 * zy + 4 * half);
-          std::memcpy(pixel.data() + at, &pix, sizeof pix);
-          std::memcpy(px.data() + at, &q.x, sizeof q.x);
-          std::memcpy(py.data() + at, &q.y, sizeof q.y);
-          std::memcpy(pz.data() + at, &q.z, sizeof q.z);
-        }
-      }
+      const ObjectBlockQuery query{.grid = block_grid(base, dx, dy, dz, cam),
+                                   .x0 = bx0,
+                                   .x1 = bx1,
+                                   .y0 = by0,
+                                   .y1 = by1,
+                                   .width = labels.width,
+                                   .depth_at = depth_at,
+                                   .behind = trunc_margin,
+                                   .truncation = trunc,
+                                   .voxels = reinterpret_cast<const uint8_t*>(blk.voxels.data()),
+                                   .voxel_stride = int(sizeof(ObjectVoxel)),
+                                   .free_tsdf = kFreeTsdf};
+      project_object_block(query, proj);
     }
-    // Pass 2: the update of each voxel that projects into the box.
-    for (int i = 0; i < kBlockVoxels; ++i) {
-      const int32_t pix = pixel[size_t(i)];
-      if (pix < 0) continue;
-      const uint8_t label = labels.data[size_t(pix)];
-      if (label == uint8_t(PixelLabel::kSkip)) continue;
-      const float d = frame.depth.data[size_t(pix)];
-      if (!(d >= cam.d_min && d <= cam.d_max)) continue;
-      // sdf = (d - z) |p| / z is (d - z) times a factor >= 1 up to a few rounding errors: the
-      // voxels it would put behind the band, or in front of it where the voxel is held free,
-      // are found from d - z alone, with a margin far above those errors.
-      const float along = d - pz[size_t(i)];
-      if (along < -trunc_margin) continue;
-      ObjectVoxel& vox = blk.voxels[size_t(i)];
-      if (along >= trunc_margin && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
-      const Eigen::Vector3f p(px[size_t(i)], py[size_t(i)], pz[size_t(i)]);
-      const float inv_z = 1.0f / p.z();
-      const float range = p.norm();
-      const float sdf = (d - p.z()) * range * inv_z;
-      if (sdf < -trunc) continue;
-      // An undetected object's depth refines what is known of it and adds nothing: a new
-      // voxel would start at the unknown foreground prior, which counts as foreground, so
-      // the render would spread over whatever surface lies next to the object (another
-      // chair, the floor) and take later detections of it.
-      if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
-      // A voxel already held at the truncation distance (free) that is measured free again
-      // is left as it is: counting such measurements in its weight would change every voxel
-      // in front of the surface at every frame (the deltas) and only make a later surface
-      // measurement there move it more slowly.
-      if (sdf >= trunc && vox.tsdf == kFreeTsdf && vox.weight > 0) continue;
-      const ObjectVoxel before = vox;
-      const float w = float(vox.weight);
-      const float inv_w1 = 1.0f / (w + 1.0f);
-      const float tsdf = std::min(1.0f, sdf * inv_trunc);
-      vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
-      vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
-      if (sdf < trunc) {
-        // Colour and foreground are only measured near the surface; the first such
-        // measurement (no minimum distance yet) replaces the initial values, later ones
-        // are averaged with the voxel's weight.
-        const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
-        const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
-        if (colour) {
-          const Rgb8 m = frame.rgb.data[size_t(pix)];
-          auto avg = [&](uint8_t a, uint8_t b) {
-            return uint8_t(ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
-          };
-          vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
+    for (size_t word = 0; word < proj.update.size(); ++word)
+      for (uint64_t m = proj.update[word]; m; m &= m - 1) {
+        const int i = int(word * 64) + __builtin_ctzll(m);
+        const int32_t pix = proj.pixel[size_t(i)];
+        const float range = proj.range[size_t(i)];
+        const float sdf = proj.sdf[size_t(i)];
+        const uint8_t label = labels.data[size_t(pix)];
+        ObjectVoxel& vox = blk.voxels[size_t(i)];
+        // An undetected object's depth refines what is known of it and adds nothing: a new
+        // voxel would start at the unknown foreground prior, which counts as foreground, so
+        // the render would spread over whatever surface lies next to the object (another
+        // chair, the floor) and take later detections of it.
+        if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
+        const ObjectVoxel before = vox;
+        const float w = float(vox.weight);
+        const float inv_w1 = 1.0f / (w + 1.0f);
+        const float tsdf = std::min(1.0f, sdf * inv_trunc);
+        vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
+        vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
+        if (sdf < trunc) {
+          // Colour and foreground are only measured near the surface; the first such
+          // measurement (no minimum distance yet) replaces the initial values, later ones
+          // are averaged with the voxel's weight.
+          const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
+          const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
+          if (colour) {
+            const Rgb8 m = frame.rgb.data[size_t(pix)];
+            auto avg = [&](uint8_t a, uint8_t b) {
+              return uint8_t(
+                  ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
+            };
+            vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
+          }
+          vox.min_distance_mm =
+              std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
+          if (label != uint8_t(PixelLabel::kNoForeground)) {
+            const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
+            const float fg = float(vox.foreground);
+            vox.foreground =
+                uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
+          }
         }
-        vox.min_distance_mm = std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
-        if (label != uint8_t(PixelLabel::kNoForeground)) {
-          const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
-          const float fg = float(vox.foreground);
-          vox.foreground =
-              uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
+        if (!(vox == before)) {
+          blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+          ++changed;
         }
       }
-      if (!(vox == before)) {
-        blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
-        ++changed;
-      }
-    }
   }
   return changed;
 }

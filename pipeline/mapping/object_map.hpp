@@ -167,8 +167,9 @@ class ObjectMap {
                            int x1, int y1, bool new_object);
   // Projective TSDF update (weighted averages) of every allocated voxel whose pixel is
   // labelled; marks changed voxels. Returns the number of voxels whose value changed.
+  // `scratch` is working memory the caller keeps between calls (no value carried over).
   size_t integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0, int x1,
-                   int y1);
+                   int y1, std::vector<float>& scratch);
   // Drops blocks allocated since `first_new_block` that hold no observed voxel (so the block
   // set is exactly what deltas reproduce), and recomputes bounds.
   void drop_unobserved_blocks(size_t first_new_block);

@@ -269,7 +269,7 @@ Result<ObjectsUpdate> ObjectMaps::integrate(const DepthFrame& frame,
       const size_t first_new = obj->block_count();
       const Eigen::AlignedBox3f extent_before = obj->extent();
       obj->allocate_from_frame(frame, labels_, x0, y0, x1, y1, fresh != nullptr);
-      const size_t changed = obj->integrate(frame, labels_, x0, y0, x1, y1);
+      const size_t changed = obj->integrate(frame, labels_, x0, y0, x1, y1, integrate_scratch_);
       obj->drop_unobserved_blocks(first_new);
       const bool keep = !fresh || fresh->block_count() > 0;
       const bool merged_into =

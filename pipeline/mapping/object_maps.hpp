@@ -86,9 +86,10 @@ class ObjectMaps {
   // Pairs (A, B) found not to be duplicates, with the revisions of A and B then: while both
   // are unchanged, so is the answer.
   std::map<std::pair<uint32_t, uint32_t>, std::pair<uint64_t, uint64_t>> not_duplicates_;
-  Image<uint8_t> labels_;     // scratch, all kSkip between calls
-  ObjectMaskImage rendered_;  // scratch of integrate(): the render of the known objects
-  Image<float> zbuf_;         // and its depth buffer
+  Image<uint8_t> labels_;                 // scratch, all kSkip between calls
+  ObjectMaskImage rendered_;              // scratch of integrate(): the render of the known objects
+  Image<float> zbuf_;                     // and its depth buffer
+  std::vector<float> integrate_scratch_;  // ObjectMap::integrate's working memory
 };
 
 }  // namespace semexp::pipeline

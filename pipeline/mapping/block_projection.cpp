@@ -1,0 +1,86 @@
+#include "pipeline/mapping/block_projection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#define SEMEXP_WIDE_PROJECTION 1
+#endif
+
+namespace semexp::pipeline {
+
+namespace {
+
+// Each voxel's coordinates in the block, as floats.
+template <int Axis>
+constexpr std::array<float, kProjectedVoxels> voxel_coordinate() {
+  std::array<float, kProjectedVoxels> c{};
+  for (int i = 0; i < kProjectedVoxels; ++i) c[size_t(i)] = float((i >> (3 * Axis)) & 7);
+  return c;
+}
+alignas(64) constexpr std::array<float, kProjectedVoxels> kVoxelX = voxel_coordinate<0>();
+alignas(64) constexpr std::array<float, kProjectedVoxels> kVoxelY = voxel_coordinate<1>();
+alignas(64) constexpr std::array<float, kProjectedVoxels> kVoxelZ = voxel_coordinate<2>();
+
+namespace narrow {
+#define LANES 4
+#include "pipeline/mapping/block_projection_kernels.inc"
+#undef LANES
+}  // namespace narrow
+
+#if SEMEXP_WIDE_PROJECTION
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+#define LANES 8
+#include "pipeline/mapping/block_projection_kernels.inc"
+#undef LANES
+}  // namespace avx2
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl")
+namespace avx512 {
+#define LANES 16
+#include "pipeline/mapping/block_projection_kernels.inc"
+#undef LANES
+}  // namespace avx512
+#pragma GCC pop_options
+
+int cpu_lanes() {
+  static const int lanes =
+      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+              __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl")
+          ? 16
+      : __builtin_cpu_supports("avx2") ? 8
+                                       : 4;
+  return lanes;
+}
+#else
+int cpu_lanes() { return 4; }
+#endif
+
+// Set once from the CPU, changed only by limit_projection_lanes (tests).
+int& lanes_in_use() {
+  static int lanes = cpu_lanes();
+  return lanes;
+}
+
+}  // namespace
+
+int limit_projection_lanes(int max_lanes) {
+  lanes_in_use() = std::min(cpu_lanes(), max_lanes >= 16 ? 16 : max_lanes >= 8 ? 8 : 4);
+  return lanes_in_use();
+}
+
+void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out) {
+#if SEMEXP_WIDE_PROJECTION
+  if (lanes_in_use() == 16) return avx512::object_block(q, out);
+  if (lanes_in_use() == 8) return avx2::object_block(q, out);
+#endif
+  narrow::object_block(q, out);
+}
+
+}  // namespace semexp::pipeline

@@ -1,0 +1,68 @@
+#pragma once
+// The voxel centres of one 8^3 block projected into a pinhole image, for the integration loops
+// of the background and object maps. Three builds of the same kernel: 4 lanes in SSE2 (plain
+// code off x86), 8 lanes with AVX2 and 16 with AVX-512, the widest the CPU has chosen at run
+// time. All do the same single-precision operations in the same order on every voxel (no build
+// contracts them into FMAs), so their results are identical bit for bit: the machine changes
+// the speed, never an output.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "pipeline/types.hpp"
+
+namespace semexp::pipeline {
+
+constexpr int kProjectedVoxels = 512;  // voxel i is (i & 7, (i >> 3) & 7, i >> 6)
+
+// Voxel (x, y, z) of the block lies at p = ((origin + z step_z) + y step_y) + x step_x in the
+// camera frame, and at u = fx p.x / p.z + cx, v = fy p.y / p.z + cy in the image (pixel centres
+// at integers); a voxel with p.z <= 1e-4 m is behind the camera.
+struct BlockGrid {
+  float origin[3];
+  float step_x[3], step_y[3], step_z[3];
+  float fx, fy, cx, cy;
+};
+inline BlockGrid block_grid(const Eigen::Vector3f& origin_C, const Eigen::Vector3f& step_x,
+                            const Eigen::Vector3f& step_y, const Eigen::Vector3f& step_z,
+                            const PinholeCamera& cam) {
+  return {{origin_C.x(), origin_C.y(), origin_C.z()},
+          {step_x.x(), step_x.y(), step_x.z()},
+          {step_y.x(), step_y.y(), step_y.z()},
+          {step_z.x(), step_z.y(), step_z.z()},
+          cam.fx,
+          cam.fy,
+          cam.cx,
+          cam.cy};
+}
+
+// Object maps (the projective TSDF update of ObjectMap::integrate): for each voxel, its pixel
+// when it falls in [x0, x1) x [y0, y1) (0 <= x0, 0 <= y0), else -1; the depth d = depth_at[pixel]
+// there (depth_at must be readable at -1, and hold -infinity where there is no measurement);
+// its range |p| and sdf = (d - p.z) |p| / p.z. `update` marks the voxels the update may change:
+//  - d - p.z >= -behind (so never where d is -infinity or NaN), and sdf >= -truncation;
+//  - and not held free (TSDF `free_tsdf`, weight > 0) where d - p.z >= behind or sdf >= truncation.
+// Voxel i's TSDF (int16) and weight (uint16) are the four bytes at voxels + i * voxel_stride.
+struct ObjectBlockQuery {
+  BlockGrid grid;
+  int x0, x1, y0, y1;
+  int width;
+  const float* depth_at;
+  float behind, truncation;
+  const uint8_t* voxels;
+  int voxel_stride;
+  int16_t free_tsdf;
+};
+struct ObjectBlockProjection {
+  alignas(64) std::array<int32_t, kProjectedVoxels> pixel;
+  alignas(64) std::array<float, kProjectedVoxels> range, sdf;
+  std::array<uint64_t, kProjectedVoxels / 64> update;
+};
+void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out);
+
+// The widest build the CPU supports is used, up to `max_lanes` (4, 8 or 16; tests compare the
+// builds). Returns the lane count in use after the call.
+int limit_projection_lanes(int max_lanes);
+
+}  // namespace semexp::pipeline

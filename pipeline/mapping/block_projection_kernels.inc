@@ -1,0 +1,149 @@
+// The kernels of block_projection.cpp, built once per lane count: included with LANES defined
+// (4, 8 or 16), inside a namespace of its own. Plain GCC vector extensions, plus gathers and mask
+// extraction in the AVX2 and AVX-512 builds.
+
+typedef float F __attribute__((vector_size(4 * LANES)));
+typedef int32_t I __attribute__((vector_size(4 * LANES)));
+
+inline F load_f(const float* p) {
+  F v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline I load_i(const int32_t* p) {
+  I v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(float* p, F v) { std::memcpy(p, &v, sizeof v); }
+inline void store(int32_t* p, I v) { std::memcpy(p, &v, sizeof v); }
+
+// table[index] in each lane; every index must be readable.
+inline F gather(const float* table, I index) {
+#if LANES == 16
+  return F(_mm512_mask_i32gather_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), __m512i(index), table,
+                                    4));
+#elif LANES == 8
+  return F(_mm256_mask_i32gather_ps(_mm256_setzero_ps(), table, __m256i(index),
+                                    _mm256_castsi256_ps(_mm256_set1_epi32(-1)), 4));
+#else
+  F v;
+  for (int l = 0; l < LANES; ++l) v[l] = table[index[l]];
+  return v;
+#endif
+}
+
+// The 32-bit words at base + offset in each lane (offsets in bytes); every word readable.
+inline I gather_words(const uint8_t* base, I offset) {
+#if LANES == 16
+  return I(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xFFFF),
+                                       __m512i(offset), base, 1));
+#elif LANES == 8
+  return I(_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base),
+                                       __m256i(offset), _mm256_set1_epi32(-1), 1));
+#else
+  I v;
+  for (int l = 0; l < LANES; ++l) std::memcpy(&v[l], base + offset[l], 4);
+  return v;
+#endif
+}
+
+// The correctly rounded square root of each lane.
+inline F sqrt_lanes(F x) {
+#if LANES == 16
+  return F(_mm512_maskz_sqrt_ps(__mmask16(0xFFFF), __m512(x)));
+#elif LANES == 8
+  return F(_mm256_sqrt_ps(__m256(x)));
+#elif defined(__SSE2__)
+  return F(_mm_sqrt_ps(__m128(x)));
+#else
+  for (int l = 0; l < LANES; ++l) x[l] = std::sqrt(x[l]);
+  return x;
+#endif
+}
+
+// Bit l set where lane l of m (a comparison result: 0 or all ones) is set.
+inline uint64_t bits(I m) {
+#if LANES == 16
+  return uint64_t(_mm512_movepi32_mask(__m512i(m)));
+#elif LANES == 8
+  return uint64_t(unsigned(_mm256_movemask_ps(__m256(m))));
+#elif defined(__SSE2__)
+  return uint64_t(unsigned(__builtin_ia32_movmskps(F(m))));
+#else
+  uint64_t b = 0;
+  for (int l = 0; l < LANES; ++l) b |= uint64_t(m[l] & 1) << l;
+  return b;
+#endif
+}
+
+struct Points {
+  F x, y, z, u, v;
+  I front;
+};
+
+// Voxels i .. i + LANES - 1 of the grid (i a multiple of LANES). Up to eight lanes lie in one
+// row of the block, and its start (origin + z step_z) + y step_y is computed once per row, as
+// scalars: the same operations as lane by lane.
+inline Points project(const BlockGrid& g, int i) {
+  const F fx = load_f(kVoxelX.data() + i);
+  F rx, ry, rz;
+  if constexpr (LANES <= 8) {
+    const float fz = float(i >> 6), fy = float((i >> 3) & 7);
+    rx = F{} + ((g.origin[0] + fz * g.step_z[0]) + fy * g.step_y[0]);
+    ry = F{} + ((g.origin[1] + fz * g.step_z[1]) + fy * g.step_y[1]);
+    rz = F{} + ((g.origin[2] + fz * g.step_z[2]) + fy * g.step_y[2]);
+  } else {
+    const F fy = load_f(kVoxelY.data() + i), fz = load_f(kVoxelZ.data() + i);
+    rx = (g.origin[0] + fz * g.step_z[0]) + fy * g.step_y[0];
+    ry = (g.origin[1] + fz * g.step_z[1]) + fy * g.step_y[1];
+    rz = (g.origin[2] + fz * g.step_z[2]) + fy * g.step_y[2];
+  }
+  Points p;
+  p.x = rx + fx * g.step_x[0];
+  p.y = ry + fx * g.step_x[1];
+  p.z = rz + fx * g.step_x[2];
+  p.front = p.z > 1e-4f;
+  const F iz = 1.0f / (p.front ? p.z : F{} + 1.0f);
+  p.u = g.fx * p.x * iz + g.cx;
+  p.v = g.fy * p.y * iz + g.cy;
+  return p;
+}
+
+void object_block(const ObjectBlockQuery& query, ObjectBlockProjection& out) {
+  const ObjectBlockQuery q = query;  // a copy: the stores to `out` cannot change it
+  const F fx0 = F{} + float(q.x0), fx1 = F{} + float(q.x1);
+  const F fy0 = F{} + float(q.y0), fy1 = F{} + float(q.y1);
+  I lane_offset;
+  for (int l = 0; l < LANES; ++l) lane_offset[l] = l * q.voxel_stride;
+  const I free_word = I{} + int32_t(uint16_t(q.free_tsdf));
+  for (int word = 0; word < kProjectedVoxels / 64; ++word) {
+    uint64_t update = 0;
+    for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
+      const Points p = project(q.grid, i);
+      const F fu = p.u + 0.5f, fv = p.v + 0.5f;
+      const I in = p.front & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
+      // Converted only inside the box (elsewhere 0): no conversion or index arithmetic
+      // overflows; x0, y0 >= 0, so truncation is floor there.
+      const I iu = __builtin_convertvector(in ? fu : F{}, I);
+      const I iv = __builtin_convertvector(in ? fv : F{}, I);
+      const I pix = in ? iv * q.width + iu : I{} - 1;
+      const F d = gather(q.depth_at, pix);
+      const F along = d - p.z;
+      // In the order of Eigen's norm() of a 3-vector, x^2 + (y^2 + z^2), as the scalar code
+      // that reads this range and the decoder of the deltas compute it.
+      const F range = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z));
+      const F inv_z = 1.0f / (p.front ? p.z : F{} + 1.0f);
+      const F sdf = along * range * inv_z;
+      const I tw = gather_words(q.voxels, lane_offset + i * q.voxel_stride);
+      const I held = ((tw & 0xFFFF) == free_word) & (((tw >> 16) & 0xFFFF) != 0);
+      const I keep = (along >= -q.behind) & ~(sdf < -q.truncation) &
+                     ~(held & ((along >= q.behind) | (sdf >= q.truncation)));
+      update |= bits(keep) << (i & 63);
+      store(out.pixel.data() + i, pix);
+      store(out.range.data() + i, range);
+      store(out.sdf.data() + i, sdf);
+    }
+    out.update[size_t(word)] = update;
+  }
+}
