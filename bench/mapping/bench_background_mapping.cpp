@@ -4,9 +4,11 @@
 // size per frame after zstd-1 against the frame's zstd-1 compressed 16-bit depth image.
 //
 //   build/bench/mapping/bench_background_mapping [--frames N] [--octomap-frames N] [--band B]
-//       [--defer] [--analyse]
+//       [--lanes 4|8|16] [--defer] [--analyse]
 // --analyse classifies the delta entries (replaying them into a second map); --defer sets
-// OccupancyMapConfig::defer_border_blocks. Times are thread CPU time (the machine may be shared).
+// OccupancyMapConfig::defer_border_blocks; --lanes caps the voxel projection's lanes (the widest
+// build the CPU has by default; every build gives the same bits). Times are thread CPU time (the
+// machine may be shared).
 
 #include <octomap/octomap.h>
 #include <zstd.h>
@@ -19,6 +21,7 @@
 #include <vector>
 
 #include "common/fnv1a.hpp"
+#include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
 #include "pipeline/mapping/occupancy_map.hpp"
@@ -68,7 +71,10 @@ int main(int argc, char** argv) {
       n_octo = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--band"))
       band = float(std::atof(argv[++i]));
+    else if (!std::strcmp(argv[i], "--lanes"))
+      limit_projection_lanes(std::atoi(argv[++i]));
   }
+  std::printf("voxel projection: %d lanes\n", projection_lanes());
   std::string err;
   const std::vector<DepthFrame> frames = testing::load_house(0, n_frames, 1, &err);
   if (frames.empty()) {

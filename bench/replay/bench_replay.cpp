@@ -5,6 +5,7 @@
 // time, with where the replay's time went.
 //
 // Usage: bench_replay [--seconds S] [--seed N] [--log FILE (replay this log instead)]
+//                     [--lanes 4|8|16 (cap the voxel projection's lanes; the same outputs)]
 
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +13,7 @@
 #include <string>
 
 #include "bench/common/recorded_flight.hpp"
+#include "pipeline/mapping/block_projection.hpp"
 #include "replay/replayer.hpp"
 
 int main(int argc, char** argv) {
@@ -26,11 +28,14 @@ int main(int argc, char** argv) {
       seed = std::strtoull(argv[i + 1], nullptr, 10);
     } else if (!std::strcmp(argv[i], "--log")) {
       log = argv[i + 1];
+    } else if (!std::strcmp(argv[i], "--lanes")) {
+      pipeline::limit_projection_lanes(std::atoi(argv[i + 1]));
     } else {
       std::fprintf(stderr, "bench_replay: unknown option %s\n", argv[i]);
       return 2;
     }
   }
+  std::printf("voxel projection: %d lanes\n", pipeline::projection_lanes());
   bench::RecordedFlight flight;
   if (log.empty()) {
     log = bench::temp_log_path("semexp_bench_replay");

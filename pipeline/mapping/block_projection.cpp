@@ -42,11 +42,17 @@ namespace avx2 {
 
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl")
+// GCC 12's AVX-512 intrinsics start some results from a self-initialised "undefined" value,
+// which -Wuninitialized reports once they are inlined.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 namespace avx512 {
 #define LANES 16
 #include "pipeline/mapping/block_projection_kernels.inc"
 #undef LANES
 }  // namespace avx512
+#pragma GCC diagnostic pop
 #pragma GCC pop_options
 
 int cpu_lanes() {
@@ -75,12 +81,22 @@ int limit_projection_lanes(int max_lanes) {
   return lanes_in_use();
 }
 
+int projection_lanes() { return lanes_in_use(); }
+
 void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out) {
 #if SEMEXP_WIDE_PROJECTION
   if (lanes_in_use() == 16) return avx512::object_block(q, out);
   if (lanes_in_use() == 8) return avx2::object_block(q, out);
 #endif
   narrow::object_block(q, out);
+}
+
+void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProjection& out) {
+#if SEMEXP_WIDE_PROJECTION
+  if (lanes_in_use() == 16) return avx512::background_block(q, out);
+  if (lanes_in_use() == 8) return avx2::background_block(q, out);
+#endif
+  narrow::background_block(q, out);
 }
 
 }  // namespace semexp::pipeline

@@ -61,8 +61,27 @@ struct ObjectBlockProjection {
 };
 void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out);
 
+// The background map (OccupancyMap::integrate): for each voxel in front of the camera that
+// falls inside the width x height image, its pixel (else -1), and there a miss where p.z <
+// near[pixel], else a hit where p.z <= far[pixel]; its range |p| in centimetres as
+// quantise_dist rounds it (min(|p| 100 + 0.5, 65534), truncated). `cut` is whether any voxel
+// in front of the camera falls outside the image.
+struct BackgroundBlockQuery {
+  BlockGrid grid;
+  int width, height;
+  const float* near;
+  const float* far;
+};
+struct BackgroundBlockProjection {
+  alignas(64) std::array<int32_t, kProjectedVoxels> pixel, dist;
+  std::array<uint64_t, kProjectedVoxels / 64> miss, hit;
+  bool cut;
+};
+void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProjection& out);
+
 // The widest build the CPU supports is used, up to `max_lanes` (4, 8 or 16; tests compare the
 // builds). Returns the lane count in use after the call.
 int limit_projection_lanes(int max_lanes);
+int projection_lanes();  // the lane count in use
 
 }  // namespace semexp::pipeline

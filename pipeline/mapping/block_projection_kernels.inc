@@ -21,8 +21,7 @@ inline void store(int32_t* p, I v) { std::memcpy(p, &v, sizeof v); }
 // table[index] in each lane; every index must be readable.
 inline F gather(const float* table, I index) {
 #if LANES == 16
-  return F(_mm512_mask_i32gather_ps(_mm512_setzero_ps(), __mmask16(0xFFFF), __m512i(index), table,
-                                    4));
+  return F(_mm512_i32gather_ps(__m512i(index), table, 4));
 #elif LANES == 8
   return F(_mm256_mask_i32gather_ps(_mm256_setzero_ps(), table, __m256i(index),
                                     _mm256_castsi256_ps(_mm256_set1_epi32(-1)), 4));
@@ -36,8 +35,8 @@ inline F gather(const float* table, I index) {
 // The 32-bit words at base + offset in each lane (offsets in bytes); every word readable.
 inline I gather_words(const uint8_t* base, I offset) {
 #if LANES == 16
-  return I(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xFFFF),
-                                       __m512i(offset), base, 1));
+  return I(_mm512_mask_i32gather_epi32(_mm512_setzero_si512(), __mmask16(0xFFFF), __m512i(offset),
+                                       base, 1));
 #elif LANES == 8
   return I(_mm256_mask_i32gather_epi32(_mm256_setzero_si256(), reinterpret_cast<const int*>(base),
                                        __m256i(offset), _mm256_set1_epi32(-1), 1));
@@ -51,7 +50,7 @@ inline I gather_words(const uint8_t* base, I offset) {
 // The correctly rounded square root of each lane.
 inline F sqrt_lanes(F x) {
 #if LANES == 16
-  return F(_mm512_maskz_sqrt_ps(__mmask16(0xFFFF), __m512(x)));
+  return F(_mm512_sqrt_ps(__m512(x)));
 #elif LANES == 8
   return F(_mm256_sqrt_ps(__m256(x)));
 #elif defined(__SSE2__)
@@ -79,8 +78,12 @@ inline uint64_t bits(I m) {
 
 struct Points {
   F x, y, z, u, v;
-  I front;
+  F iz;  // 1 / z, and 1 behind the camera
 };
+
+// In front of the camera (a lane mask computed where it is used: GCC makes poor AVX-512 code of
+// a mask kept in a struct).
+inline I in_front(const Points& p) { return p.z > 1e-4f; }
 
 // Voxels i .. i + LANES - 1 of the grid (i a multiple of LANES). Up to eight lanes lie in one
 // row of the block, and its start (origin + z step_z) + y step_y is computed once per row, as
@@ -103,8 +106,8 @@ inline Points project(const BlockGrid& g, int i) {
   p.x = rx + fx * g.step_x[0];
   p.y = ry + fx * g.step_x[1];
   p.z = rz + fx * g.step_x[2];
-  p.front = p.z > 1e-4f;
-  const F iz = 1.0f / (p.front ? p.z : F{} + 1.0f);
+  p.iz = 1.0f / (in_front(p) ? p.z : F{} + 1.0f);
+  const F iz = p.iz;
   p.u = g.fx * p.x * iz + g.cx;
   p.v = g.fy * p.y * iz + g.cy;
   return p;
@@ -122,7 +125,7 @@ void object_block(const ObjectBlockQuery& query, ObjectBlockProjection& out) {
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
       const Points p = project(q.grid, i);
       const F fu = p.u + 0.5f, fv = p.v + 0.5f;
-      const I in = p.front & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
+      const I in = in_front(p) & (fu >= fx0) & (fu < fx1) & (fv >= fy0) & (fv < fy1);
       // Converted only inside the box (elsewhere 0): no conversion or index arithmetic
       // overflows; x0, y0 >= 0, so truncation is floor there.
       const I iu = __builtin_convertvector(in ? fu : F{}, I);
@@ -133,17 +136,54 @@ void object_block(const ObjectBlockQuery& query, ObjectBlockProjection& out) {
       // In the order of Eigen's norm() of a 3-vector, x^2 + (y^2 + z^2), as the scalar code
       // that reads this range and the decoder of the deltas compute it.
       const F range = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z));
-      const F inv_z = 1.0f / (p.front ? p.z : F{} + 1.0f);
+      const F inv_z = p.iz;
       const F sdf = along * range * inv_z;
       const I tw = gather_words(q.voxels, lane_offset + i * q.voxel_stride);
       const I held = ((tw & 0xFFFF) == free_word) & (((tw >> 16) & 0xFFFF) != 0);
-      const I keep = (along >= -q.behind) & ~(sdf < -q.truncation) &
-                     ~(held & ((along >= q.behind) | (sdf >= q.truncation)));
-      update |= bits(keep) << (i & 63);
+      // As bits: GCC makes poor code of negated lane masks in the AVX-512 build.
+      const uint64_t keep = bits(along >= -q.behind) & ~bits(sdf < -q.truncation) &
+                            ~bits(held & ((along >= q.behind) | (sdf >= q.truncation)));
+      update |= keep << (i & 63);
       store(out.pixel.data() + i, pix);
       store(out.range.data() + i, range);
       store(out.sdf.data() + i, sdf);
     }
     out.update[size_t(word)] = update;
   }
+}
+
+void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjection& out) {
+  const BackgroundBlockQuery q = query;  // a copy: the stores to `out` cannot change it
+  const F u_max = F{} + (float(q.width) - 0.5f), v_max = F{} + (float(q.height) - 0.5f);
+  uint64_t cut = 0;
+  for (int word = 0; word < kProjectedVoxels / 64; ++word) {
+    uint64_t miss = 0, hit = 0;
+    for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
+      const Points p = project(q.grid, i);
+      const I in = (p.u > -0.5f) & (p.u < u_max) & (p.v > -0.5f) & (p.v < v_max);
+      const I ok = in_front(p) & in;
+      cut |= bits(in_front(p)) & ~bits(in);  // as bits: see object_block
+      // Converted only inside the image (elsewhere 0): no conversion or index arithmetic
+      // overflows.
+      const I ix = __builtin_convertvector(ok ? p.u + 0.5f : F{}, I);
+      const I iy = __builtin_convertvector(ok ? p.v + 0.5f : F{}, I);
+      const I pix = ok ? iy * q.width + ix : I{} - 1;
+      if (bits(ok) != 0) {
+        // Lanes outside the image read pixel 0 (unmasked gathers are the fast ones) and drop
+        // it.
+        const I at = ok ? pix : I{};
+        const uint64_t is_miss = bits(ok & (p.z < gather(q.near, at)));
+        const uint64_t is_hit = bits(ok & (p.z <= gather(q.far, at))) & ~is_miss;
+        miss |= is_miss << (i & 63);
+        hit |= is_hit << (i & 63);
+      }
+      // In the order of Eigen's norm() of a 3-vector, as in the object kernel.
+      const F cm = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z)) * 100.0f + 0.5f;
+      store(out.pixel.data() + i, pix);
+      store(out.dist.data() + i, __builtin_convertvector(cm < 65534.0f ? cm : F{} + 65534.0f, I));
+    }
+    out.miss[size_t(word)] = miss;
+    out.hit[size_t(word)] = hit;
+  }
+  out.cut = cut != 0;
 }

@@ -8,9 +8,9 @@
 #include <numeric>
 #include <string>
 
+#include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
-#include "pipeline/mapping/project4.hpp"
 
 namespace semexp::pipeline {
 
@@ -676,9 +676,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     uint16_t dist;
     int32_t pix;
   };
-  std::array<Decision, kBlockVoxels> dec;
-  alignas(32) std::array<int32_t, kBlockVoxels> pixel;
-  alignas(32) std::array<float, kBlockVoxels> depth_z;
+  std::array<Decision, kBlockVoxels> dec;  // of the voxels in `update` below
+  BackgroundBlockProjection proj;
+  static_assert(kBlockVoxels == kProjectedVoxels);
+  auto grid_at = [&](const Eigen::Vector3f& p0_C) {
+    return block_grid(p0_C, step_x, step_y, step_z, cam);
+  };
   const float near_camera2 = 4.0f * m.block_size * m.block_size;
   auto fine_block = [&](const Eigen::Vector3i& bk) {
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
@@ -688,66 +691,39 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     const bool clip =
         m.bounded && !(m.bounds.contains(p0_W) &&
                        m.bounds.contains(p0_W + Eigen::Vector3f(7.0f, 7.0f, 7.0f) * res));
-    // Pass 1, four voxels at a time (project4): each voxel's pixel, or -1 behind the camera or
-    // outside the image.
-    bool cut = false, hit = false, any = false;
-    {
-      const V4f u_max = V4f{} + (float(W) - 0.5f), v_max = V4f{} + (float(H) - 0.5f);
-      const float sx[3] = {step_x.x(), step_x.y(), step_x.z()};
-      V4i cut_any = {};
-      for (int zy = 0; zy < 64; ++zy) {
-        const Eigen::Vector3f row = p0_C + step_z * float(zy >> 3) + step_y * float(zy & 7);
-        const float r3[3] = {row.x(), row.y(), row.z()};
-        for (int half = 0; half < 2; ++half) {
-          const Projected4 q = project4(r3, sx, float(4 * half), fx, fy, cx, cy, 1e-4f);
-          const V4i in = (q.u > -0.5f) & (q.u < u_max) & (q.v > -0.5f) & (q.v < v_max);
-          const V4i ok = q.front & in;
-          // Converted only where inside the image (elsewhere 0): no conversion or index
-          // arithmetic overflows.
-          const V4i ix = __builtin_convertvector(ok ? q.u + 0.5f : V4f{}, V4i);
-          const V4i iy = __builtin_convertvector(ok ? q.v + 0.5f : V4f{}, V4i);
-          const V4i pix = ok ? iy * W + ix : V4i{} - 1;
-          cut_any |= q.front & ~in;
-          std::memcpy(pixel.data() + 8 * zy + 4 * half, &pix, sizeof pix);
-          std::memcpy(depth_z.data() + 8 * zy + 4 * half, &q.z, sizeof q.z);
-        }
-      }
-      cut = (cut_any[0] | cut_any[1] | cut_any[2] | cut_any[3]) != 0;
-    }
-    // Pass 2: the update of each voxel that projects into the image.
-    const float* const near_px = near.data();
-    const float* const far_px = far.data();
+    // Pass 1, the voxels of the block at once (block_projection.hpp): each voxel's pixel, range
+    // and whether it is a miss or a hit.
+    const BackgroundBlockQuery query{
+        .grid = grid_at(p0_C), .width = W, .height = H, .near = near.data(), .far = far.data()};
+    project_background_block(query, proj);
+    const bool cut = proj.cut;
+    bool hit = false, any = false;
+    // Pass 2: the update of each voxel that projects into the image and is not behind its
+    // surface, as the bits `update`.
+    std::array<uint64_t, kBlockVoxels / 64> update;
     const int16_t miss_q = m.miss_q, hit_q = m.hit_q;
-    for (int idx = 0; idx < kBlockVoxels; ++idx) {
-      Decision& d = dec[size_t(idx)];
-      d.delta = 0;
-      const int32_t pix = pixel[size_t(idx)];
-      if (pix < 0) continue;
-      const float pz = depth_z[size_t(idx)];
-      if (pz < near_px[pix]) {
-        d.delta = miss_q;
-      } else if (pz <= far_px[pix]) {
-        d.delta = hit_q;
-        hit = true;
-      } else {
-        continue;
-      }
-      const int x = idx & 7, y = (idx >> 3) & 7, z = idx >> 6;
-      if (clip) {
-        const Eigen::Vector3f pw = p0_W + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-        if (!m.bounds.contains(pw)) {
-          d.delta = 0;
-          continue;
+    for (int word = 0; word < kBlockVoxels / 64; ++word) {
+      hit = hit || proj.hit[size_t(word)] != 0;
+      uint64_t u = proj.miss[size_t(word)] | proj.hit[size_t(word)];
+      for (uint64_t left = u; left; left &= left - 1) {
+        const int idx = 64 * word + __builtin_ctzll(left);
+        const bool is_hit = (proj.hit[size_t(word)] >> (idx & 63)) & 1;
+        if (clip) {
+          const Eigen::Vector3f pw =
+              p0_W + Eigen::Vector3f(float(idx & 7), float((idx >> 3) & 7), float(idx >> 6)) * res;
+          if (!m.bounds.contains(pw)) {
+            u &= ~(uint64_t(1) << (idx & 63));
+            continue;
+          }
         }
+        Decision& d = dec[size_t(idx)];
+        d.delta = is_hit ? hit_q : miss_q;
+        d.pix = proj.pixel[size_t(idx)];
+        d.dist =
+            is_hit || m.config.free_space_distance ? uint16_t(proj.dist[size_t(idx)]) : kNoDist;
       }
-      any = true;
-      d.pix = pix;
-      if (d.delta > 0 || m.config.free_space_distance) {
-        const Eigen::Vector3f p = p0_C + step_z * float(z) + step_y * float(y) + step_x * float(x);
-        d.dist = quantise_dist(p.norm());
-      } else {
-        d.dist = kNoDist;
-      }
+      update[size_t(word)] = u;
+      any = any || u != 0;
     }
     if (!any) return;
     if (cut && !hit && m.config.defer_border_blocks) {
@@ -767,14 +743,14 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         const Voxel old = b.coarse;
         uint16_t dmin = old.dist, dmax = 0;
         bool all = true;
-        for (const Decision& d : dec) {
-          if (d.delta == 0) {
-            all = false;
-            continue;
+        for (int word = 0; word < kBlockVoxels / 64; ++word) {
+          all = all && update[size_t(word)] == ~uint64_t(0);
+          for (uint64_t left = update[size_t(word)]; left; left &= left - 1) {
+            const Decision& d = dec[size_t(64 * word + __builtin_ctzll(left))];
+            const uint16_t nd = std::min(old.dist, d.dist);
+            dmin = std::min(dmin, nd);
+            dmax = std::max(dmax, nd);
           }
-          const uint16_t nd = std::min(old.dist, d.dist);
-          dmin = std::min(dmin, nd);
-          dmax = std::max(dmax, nd);
         }
         if (dmin == old.dist) return;  // every voxel as it was
         b.coarse = all && dmin == dmax ? Voxel{old.lo, dmin, old.rgb, old.meta}
@@ -790,14 +766,15 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     m.expand(b);
     Voxel* vox = m.fine(b);
     const uint32_t begin = uint32_t(m.entries.size());
-    for (int idx = 0; idx < kBlockVoxels; ++idx) {
-      const Decision& d = dec[size_t(idx)];
-      if (d.delta == 0) continue;
-      const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
-      const Voxel before = vox[idx];
-      if (m.apply_update(vox[idx], d.delta, d.dist, col))
-        m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
-    }
+    for (int word = 0; word < kBlockVoxels / 64; ++word)
+      for (uint64_t left = update[size_t(word)]; left; left &= left - 1) {
+        const int idx = 64 * word + __builtin_ctzll(left);
+        const Decision& d = dec[size_t(idx)];
+        const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
+        const Voxel before = vox[idx];
+        if (m.apply_update(vox[idx], d.delta, d.dist, col))
+          m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
+      }
     // A fine block left as it was stays as it was: it did not collapse after its last change.
     if (was_fine && m.entries.size() == begin) return;
     m.finish_fine_edit(bi, was_fine, old, begin);

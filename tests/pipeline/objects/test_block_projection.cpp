@@ -11,6 +11,7 @@
 
 #include "pipeline/mapping/object_delta.hpp"
 #include "pipeline/mapping/object_maps.hpp"
+#include "pipeline/mapping/occupancy_map.hpp"
 #include "tests/pipeline/objects/synthetic.hpp"
 
 namespace semexp::pipeline {
@@ -64,7 +65,7 @@ Expected reference(const ObjectBlockQuery& q, int i) {
   return e;
 }
 
-TEST(BlockProjection, EveryBuildMatchesThePlainReference) {
+TEST(BlockProjection, EveryObjectBuildMatchesThePlainReference) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
   const int W = 64, H = 48;
@@ -140,6 +141,98 @@ TEST(BlockProjection, EveryBuildMatchesThePlainReference) {
   EXPECT_LT(updates, in_box * 9 / 10);
 }
 
+// The contract of project_background_block, voxel by voxel.
+struct ExpectedBackground {
+  int32_t pixel, dist;
+  bool miss, hit, cut;
+};
+ExpectedBackground reference(const BackgroundBlockQuery& q, int i) {
+  const BlockGrid& g = q.grid;
+  const float fx = float(i & 7), fy = float((i >> 3) & 7), fz = float(i >> 6);
+  Eigen::Vector3f p;
+  for (int a = 0; a < 3; ++a)
+    p[a] = ((g.origin[a] + fz * g.step_z[a]) + fy * g.step_y[a]) + fx * g.step_x[a];
+  const float cm = p.norm() * 100.0f + 0.5f;
+  ExpectedBackground e{-1, cm >= 65534.0f ? 65534 : int32_t(cm), false, false, false};
+  if (!(p.z() > 1e-4f)) return e;
+  const float iz = 1.0f / p.z();
+  const float u = g.fx * p.x() * iz + g.cx, v = g.fy * p.y() * iz + g.cy;
+  if (!(u > -0.5f && u < float(q.width) - 0.5f && v > -0.5f && v < float(q.height) - 0.5f)) {
+    e.cut = true;
+    return e;
+  }
+  e.pixel = int32_t(v + 0.5f) * q.width + int32_t(u + 0.5f);
+  e.miss = p.z() < q.near[e.pixel];
+  e.hit = !e.miss && p.z() <= q.far[e.pixel];
+  return e;
+}
+
+TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
+  const int W = 40, H = 30;
+  PinholeCamera cam;
+  cam.width = W;
+  cam.height = H;
+  cam.fx = cam.fy = 30.0f;
+  cam.cx = 19.5f;
+  cam.cy = 14.5f;
+  std::vector<float> near(size_t(W) * H), far(near.size());
+  size_t misses = 0, hits = 0, outside = 0, cut_blocks = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    for (size_t k = 0; k < near.size(); ++k) {
+      const float d = 1.0f + 0.5f * (uni(rng) + 1.0f);
+      const bool valid = uni(rng) > -0.8f;
+      near[k] = valid ? d - 0.03f : 0.2f * (uni(rng) + 1.0f);
+      far[k] = valid ? d + 0.03f : -1.0f;
+    }
+    const Eigen::Matrix3f R =
+        Eigen::AngleAxisf(1.5f * uni(rng),
+                          Eigen::Vector3f(uni(rng), uni(rng), uni(rng)).normalized())
+            .toRotationMatrix();
+    const float res = 0.04f + 0.1f * (uni(rng) + 1.0f);
+    const Eigen::Vector3f origin(uni(rng), uni(rng), 1.2f * uni(rng) + 0.6f);
+    BackgroundBlockQuery q{};
+    q.grid = block_grid(origin, R.col(0) * res, R.col(1) * res, R.col(2) * res, cam);
+    q.width = W;
+    q.height = H;
+    q.near = near.data();
+    q.far = far.data();
+    bool cut = false;
+    std::vector<ExpectedBackground> expected;
+    for (int i = 0; i < 512; ++i) {
+      expected.push_back(reference(q, i));
+      cut = cut || expected.back().cut;
+      misses += expected.back().miss;
+      hits += expected.back().hit;
+      outside += expected.back().pixel < 0;
+    }
+    cut_blocks += cut;
+    for (int lanes : available_lanes()) {
+      Lanes use(lanes);
+      BackgroundBlockProjection out;
+      project_background_block(q, out);
+      ASSERT_EQ(out.cut, cut) << lanes << " lanes, trial " << trial;
+      for (int i = 0; i < 512; ++i) {
+        const ExpectedBackground& e = expected[size_t(i)];
+        const bool miss = (out.miss[size_t(i) / 64] >> (i % 64)) & 1;
+        const bool hit = (out.hit[size_t(i) / 64] >> (i % 64)) & 1;
+        ASSERT_EQ(out.pixel[size_t(i)], e.pixel)
+            << lanes << " lanes, trial " << trial << " voxel " << i;
+        ASSERT_EQ(miss, e.miss) << lanes << " lanes, trial " << trial << " voxel " << i;
+        ASSERT_EQ(hit, e.hit) << lanes << " lanes, trial " << trial << " voxel " << i;
+        ASSERT_EQ(out.dist[size_t(i)], e.dist)
+            << lanes << " lanes, trial " << trial << " voxel " << i;
+      }
+    }
+  }
+  EXPECT_GT(misses, 5000u);
+  EXPECT_GT(hits, 200u);
+  EXPECT_GT(outside, 5000u);
+  EXPECT_GT(cut_blocks, 20u);
+  EXPECT_LT(cut_blocks, 280u);
+}
+
 std::vector<test::Shape> scene() {
   return {test::Shape::box({4.0f, -4.0f, 0.0f}, {4.1f, 4.0f, 3.0f}, 0, {80, 80, 80}),
           test::Shape::box({2.0f, -0.45f, 0.0f}, {2.4f, -0.05f, 0.8f}, 1, {200, 30, 30}),
@@ -169,6 +262,29 @@ TEST(BlockProjection, ObjectMapsGiveTheSameDeltasWithEveryBuild) {
   ASSERT_EQ(narrow.size(), 6u);
   EXPECT_GT(narrow[3].size(), 1000u);
   for (int lanes : available_lanes()) EXPECT_EQ(object_deltas(lanes), narrow) << lanes << " lanes";
+}
+
+TEST(BlockProjection, TheBackgroundMapGivesTheSameDeltasWithEveryBuild) {
+  auto deltas = [](int lanes) {
+    Lanes use(lanes);
+    OccupancyMapConfig config;
+    config.resolution = 0.05f;
+    OccupancyMap map(config);
+    std::vector<std::vector<uint8_t>> out;
+    for (int i = 0; i < 6; ++i) {
+      const float y = -0.4f + 0.15f * float(i);
+      const auto r = test::render(scene(), test::look_at({0.3f, y, 0.9f}, {3.0f, 0.3f * y, 0.4f}));
+      auto d = map.integrate(r.frame);
+      EXPECT_TRUE(d.is_ok());
+      if (!d.is_ok()) break;
+      out.push_back(d->payload);
+    }
+    return out;
+  };
+  const auto narrow = deltas(4);
+  ASSERT_EQ(narrow.size(), 6u);
+  EXPECT_GT(narrow[2].size(), 1000u);
+  for (int lanes : available_lanes()) EXPECT_EQ(deltas(lanes), narrow) << lanes << " lanes";
 }
 
 }  // namespace
