@@ -31,29 +31,42 @@ namespace narrow {
 }  // namespace narrow
 
 #if SEMEXP_WIDE_PROJECTION
-#pragma GCC push_options
-#pragma GCC target("avx2")
+// Every function of a kernel build is compiled for its instruction set (GCC: target pragmas;
+// clang: the same attribute on each function); nothing else in the program is.
+#if defined(__clang__)
+#define SEMEXP_TARGET_BEGIN(isa) \
+  _Pragma(SEMEXP_STR(clang attribute push(__attribute__((target(isa))), apply_to = function)))
+#define SEMEXP_TARGET_END _Pragma("clang attribute pop")
+#define SEMEXP_STR(x) #x
+#else
+#define SEMEXP_TARGET_BEGIN(isa) _Pragma("GCC push_options") _Pragma(SEMEXP_STR(GCC target(isa)))
+#define SEMEXP_TARGET_END _Pragma("GCC pop_options")
+#define SEMEXP_STR(x) #x
+#endif
+
+SEMEXP_TARGET_BEGIN("avx2")
 namespace avx2 {
 #define LANES 8
 #include "pipeline/mapping/block_projection_kernels.inc"
 #undef LANES
 }  // namespace avx2
-#pragma GCC pop_options
+SEMEXP_TARGET_END
 
-#pragma GCC push_options
-#pragma GCC target("avx512f,avx512dq,avx512bw,avx512vl")
+SEMEXP_TARGET_BEGIN("avx512f,avx512dq,avx512bw,avx512vl")
 // GCC 12's AVX-512 intrinsics start some results from a self-initialised "undefined" value,
 // which -Wuninitialized reports once they are inlined.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 namespace avx512 {
 #define LANES 16
 #include "pipeline/mapping/block_projection_kernels.inc"
 #undef LANES
 }  // namespace avx512
 #pragma GCC diagnostic pop
-#pragma GCC pop_options
+SEMEXP_TARGET_END
 
 int cpu_lanes() {
   static const int lanes =

@@ -42,7 +42,11 @@ inline I gather_words(const uint8_t* base, I offset) {
                                        __m256i(offset), _mm256_set1_epi32(-1), 1));
 #else
   I v;
-  for (int l = 0; l < LANES; ++l) std::memcpy(&v[l], base + offset[l], 4);
+  for (int l = 0; l < LANES; ++l) {
+    int32_t w;
+    std::memcpy(&w, base + offset[l], 4);
+    v[l] = w;
+  }
   return v;
 #endif
 }
