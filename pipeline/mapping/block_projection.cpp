@@ -1,6 +1,7 @@
 #include "pipeline/mapping/block_projection.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 
@@ -110,6 +111,19 @@ void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProj
   if (lanes_in_use() == 8) return avx2::background_block(q, out);
 #endif
   narrow::background_block(q, out);
+}
+
+}  // namespace semexp::pipeline
+
+namespace semexp::pipeline {
+
+void splat_squares(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids,
+                   int width) {
+#if SEMEXP_WIDE_PROJECTION
+  if (lanes_in_use() == 16) return avx512::splat(squares, count, zbuf, ids, width);
+  if (lanes_in_use() == 8) return avx2::splat(squares, count, zbuf, ids, width);
+#endif
+  narrow::splat(squares, count, zbuf, ids, width);
 }
 
 }  // namespace semexp::pipeline

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "pipeline/types.hpp"
@@ -78,6 +79,16 @@ struct BackgroundBlockProjection {
   bool cut;
 };
 void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProjection& out);
+
+// Object mask rendering: each square [x0, x1] x [y0, y1] (inside the image, non-empty) takes
+// the pixels where z < zbuf, or z == zbuf and id < ids (nearest wins, equal depth the lower id:
+// so the order of the squares does not matter), writing z and id there.
+struct PixelSquare {
+  int32_t x0, x1, y0, y1;
+  float z;
+  uint32_t id;
+};
+void splat_squares(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids, int width);
 
 // The widest build the CPU supports is used, up to `max_lanes` (4, 8 or 16; tests compare the
 // builds). Returns the lane count in use after the call.

@@ -191,3 +191,56 @@ void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjecti
   }
   out.cut = cut != 0;
 }
+
+void splat(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids, int width) {
+  for (size_t k = 0; k < count; ++k) {
+    const PixelSquare q = squares[k];
+#if LANES == 16
+    const __m512 z = _mm512_set1_ps(q.z);
+    const __m512i id = _mm512_set1_epi32(int32_t(q.id));
+#elif LANES == 8
+    const __m256 z = _mm256_set1_ps(q.z);
+    const __m256i sign = _mm256_set1_epi32(INT32_MIN);  // unsigned order by signed compares
+    const __m256i id = _mm256_set1_epi32(int32_t(q.id));
+    const __m256i id_signed = _mm256_xor_si256(id, sign);
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+#endif
+    for (int y = q.y0; y <= q.y1; ++y) {
+      float* const zrow = zbuf + size_t(y) * size_t(width);
+      uint32_t* const irow = ids + size_t(y) * size_t(width);
+#if LANES == 16
+      for (int x = q.x0; x <= q.x1; x += 16) {
+        const __mmask16 m = __mmask16((1u << std::min(16, q.x1 - x + 1)) - 1);
+        const __m512 zb = _mm512_maskz_loadu_ps(m, zrow + x);
+        const __m512i ib = _mm512_maskz_loadu_epi32(m, irow + x);
+        const __mmask16 take = _mm512_mask_cmp_ps_mask(m, z, zb, _CMP_LT_OQ) |
+                               (_mm512_mask_cmp_ps_mask(m, z, zb, _CMP_EQ_OQ) &
+                                _mm512_mask_cmplt_epu32_mask(m, id, ib));
+        _mm512_mask_storeu_ps(zrow + x, take, z);
+        _mm512_mask_storeu_epi32(irow + x, take, id);
+      }
+#elif LANES == 8
+      for (int x = q.x0; x <= q.x1; x += 8) {
+        const __m256i m = _mm256_cmpgt_epi32(_mm256_set1_epi32(q.x1 - x + 1), lane);
+        const __m256 zb = _mm256_maskload_ps(zrow + x, m);
+        const __m256i ib = _mm256_maskload_epi32(reinterpret_cast<const int*>(irow + x), m);
+        const __m256 lower =
+            _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_xor_si256(ib, sign), id_signed));
+        const __m256 take =
+            _mm256_and_ps(_mm256_castsi256_ps(m),
+                          _mm256_or_ps(_mm256_cmp_ps(z, zb, _CMP_LT_OQ),
+                                       _mm256_and_ps(_mm256_cmp_ps(z, zb, _CMP_EQ_OQ), lower)));
+        _mm256_maskstore_ps(zrow + x, _mm256_castps_si256(take), z);
+        _mm256_maskstore_epi32(reinterpret_cast<int*>(irow + x), _mm256_castps_si256(take), id);
+      }
+#else
+      for (int x = q.x0; x <= q.x1; ++x) {
+        if (q.z < zrow[x] || (q.z == zrow[x] && q.id < irow[x])) {
+          zrow[x] = q.z;
+          irow[x] = q.id;
+        }
+      }
+#endif
+    }
+  }
+}

@@ -7,6 +7,7 @@
 #include <limits>
 #include <tuple>
 
+#include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/project4.hpp"
 
 namespace semexp::pipeline {
@@ -132,6 +133,8 @@ void render_object_masks(const std::vector<const ObjectMap*>& objects, const Pin
           list[n++] = int32_t(word * 64) + __builtin_ctzll(m);
       }
       for (size_t k = n; k % 4 != 0; ++k) list[k] = list[0];  // padding lanes, ignored
+      std::array<PixelSquare, ObjectMap::kBlockVoxels> squares;
+      size_t n_squares = 0;
       for (size_t k = 0; k < n; k += 4) {
         V4i idx;
         std::memcpy(&idx, list.data() + k, sizeof idx);
@@ -149,22 +152,17 @@ void render_object_masks(const std::vector<const ObjectMap*>& objects, const Pin
         const V4i v0 = ceil4(w - pv - 0.5f), v1 = floor4(w + pv + 0.5f);
         for (size_t lane = 0; lane < 4 && k + lane < n; ++lane) {
           if (!front[lane]) continue;
-          const float z = pz[lane];
-          const int x0 = std::max(0, int(u0[lane])), x1 = std::min(W - 1, int(u1[lane]));
-          const int y0 = std::max(0, int(v0[lane])), y1 = std::min(H - 1, int(v1[lane]));
-          for (int y = y0; y <= y1; ++y) {
-            for (int x = x0; x <= x1; ++x) {
-              const size_t at = size_t(y) * size_t(W) + size_t(x);
-              // Nearest wins; equal depth goes to the lower id, so the order of objects and
-              // blocks does not matter.
-              if (z < zbuf.data[at] || (z == zbuf.data[at] && id < out.id.data[at])) {
-                zbuf.data[at] = z;
-                out.id.data[at] = id;
-              }
-            }
-          }
+          PixelSquare& s = squares[n_squares];
+          s.x0 = std::max(0, int(u0[lane])), s.x1 = std::min(W - 1, int(u1[lane]));
+          s.y0 = std::max(0, int(v0[lane])), s.y1 = std::min(H - 1, int(v1[lane]));
+          s.z = pz[lane];
+          s.id = id;
+          n_squares += s.x0 <= s.x1 && s.y0 <= s.y1;
         }
       }
+      // Nearest wins; equal depth goes to the lower id, so the order of objects and blocks
+      // does not matter.
+      splat_squares(squares.data(), n_squares, zbuf.data.data(), out.id.data.data(), W);
     });
   }
   const bool have_bg = !background_depth.empty();

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -285,6 +286,42 @@ TEST(BlockProjection, TheBackgroundMapGivesTheSameDeltasWithEveryBuild) {
   ASSERT_EQ(narrow.size(), 6u);
   EXPECT_GT(narrow[2].size(), 1000u);
   for (int lanes : available_lanes()) EXPECT_EQ(deltas(lanes), narrow) << lanes << " lanes";
+}
+
+TEST(BlockProjection, EverySplatBuildMatchesThePlainReference) {
+  std::mt19937 rng(5);
+  const int W = 53, H = 37;
+  std::vector<PixelSquare> squares;
+  for (int k = 0; k < 3000; ++k) {
+    PixelSquare s;
+    s.x0 = int(rng() % W);
+    s.x1 = std::min(W - 1, s.x0 + int(rng() % (k % 7 == 0 ? 40 : 6)));
+    s.y0 = int(rng() % H);
+    s.y1 = std::min(H - 1, s.y0 + int(rng() % 5));
+    s.z = 0.5f + 0.25f * float(rng() % 8);  // few depths: many ties
+    s.id = 1 + uint32_t(rng() % 5) + (k % 11 == 0 ? 0x80000000u : 0u);
+    squares.push_back(s);
+  }
+  std::vector<float> zref(size_t(W) * H, std::numeric_limits<float>::infinity());
+  std::vector<uint32_t> iref(zref.size(), 0);
+  for (const PixelSquare& s : squares)
+    for (int y = s.y0; y <= s.y1; ++y)
+      for (int x = s.x0; x <= s.x1; ++x) {
+        const size_t at = size_t(y) * W + size_t(x);
+        if (s.z < zref[at] || (s.z == zref[at] && s.id < iref[at])) zref[at] = s.z, iref[at] = s.id;
+      }
+  for (int lanes : available_lanes()) {
+    Lanes use(lanes);
+    std::vector<float> z(zref.size(), std::numeric_limits<float>::infinity());
+    std::vector<uint32_t> ids(zref.size(), 0);
+    // In two batches, the second in reverse order: the order must not matter.
+    splat_squares(squares.data(), squares.size() / 2, z.data(), ids.data(), W);
+    std::vector<PixelSquare> rest(squares.begin() + long(squares.size() / 2), squares.end());
+    std::reverse(rest.begin(), rest.end());
+    splat_squares(rest.data(), rest.size(), z.data(), ids.data(), W);
+    EXPECT_EQ(z, zref) << lanes << " lanes";
+    EXPECT_EQ(ids, iref) << lanes << " lanes";
+  }
 }
 
 }  // namespace
