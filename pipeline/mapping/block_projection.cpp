@@ -1,9 +1,12 @@
 #include "pipeline/mapping/block_projection.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <climits>
 #include <cmath>
 #include <cstring>
+
+#include "pipeline/mapping/object_map.hpp"  // PixelLabel
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -11,6 +14,9 @@
 #endif
 
 namespace semexp::pipeline {
+
+static_assert(std::endian::native == std::endian::little,
+              "the object block update reads voxels and pixels as little-endian words");
 
 namespace {
 
@@ -97,12 +103,13 @@ int limit_projection_lanes(int max_lanes) {
 
 int projection_lanes() { return lanes_in_use(); }
 
-void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out) {
+void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels,
+                            ObjectBlockUpdate& out) {
 #if SEMEXP_WIDE_PROJECTION
-  if (lanes_in_use() == 16) return avx512::object_block(q, out);
-  if (lanes_in_use() == 8) return avx2::object_block(q, out);
+  if (lanes_in_use() == 16) return avx512::object_block(q, voxels, out);
+  if (lanes_in_use() == 8) return avx2::object_block(q, voxels, out);
 #endif
-  narrow::object_block(q, out);
+  narrow::object_block(q, voxels, out);
 }
 
 void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProjection& out) {

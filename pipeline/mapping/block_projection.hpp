@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "pipeline/mapping/object_voxel.hpp"
 #include "pipeline/types.hpp"
 
 namespace semexp::pipeline {
@@ -38,29 +39,37 @@ inline BlockGrid block_grid(const Eigen::Vector3f& origin_C, const Eigen::Vector
           cam.cy};
 }
 
-// Object maps (the projective TSDF update of ObjectMap::integrate): for each voxel, its pixel
-// when it falls in [x0, x1) x [y0, y1) (0 <= x0, 0 <= y0), else -1; the depth d = depth_at[pixel]
-// there (depth_at must be readable at -1, and hold -infinity where there is no measurement);
-// its range |p| and sdf = (d - p.z) |p| / p.z. `update` marks the voxels the update may change:
-//  - d - p.z >= -behind (so never where d is -infinity or NaN), and sdf >= -truncation;
-//  - and not held free (TSDF `free_tsdf`, weight > 0) where d - p.z >= behind or sdf >= truncation.
-// Voxel i's TSDF (int16) and weight (uint16) are the four bytes at voxels + i * voxel_stride.
+// Object maps: the projective TSDF update of one block (paper IV-B2; ObjectMap::integrate gives
+// the reasons for each rule). For each voxel in front of the camera whose pixel falls in
+// [x0, x1) x [y0, y1) (0 <= x0, 0 <= y0), with d = depth_at[pixel] (-infinity: no measurement),
+// range |p| and sdf = (d - p.z) |p| / p.z:
+//  - skipped where d - p.z < -behind or sdf < -truncation (behind the band), where the voxel is
+//    held free (TSDF `free_tsdf`, weight > 0) and d - p.z >= behind or sdf >= truncation, and
+//    where the pixel's label is kNoForeground and the voxel was never observed;
+//  - otherwise TSDF and weight become the weighted average with min(1, sdf / truncation) and
+//    weight + 1 (at most max_weight); near the surface (sdf < truncation), colour (if `colour`)
+//    and foreground (towards 1 for kForeground, 0 for kBackground, unchanged for kNoForeground)
+//    are averaged the same way, or replaced at the first such measurement (no minimum range
+//    yet), and the minimum range falls to the voxel's range.
+// pixel_at[pixel] packs the pixel's colour and label as r | g << 8 | b << 16 | label << 24.
+// depth_at and pixel_at must be readable at -1 and at every pixel of the box. `changed` marks
+// the voxels whose value changed.
 struct ObjectBlockQuery {
   BlockGrid grid;
   int x0, x1, y0, y1;
   int width;
   const float* depth_at;
+  const uint32_t* pixel_at;
   float behind, truncation;
-  const uint8_t* voxels;
-  int voxel_stride;
   int16_t free_tsdf;
+  int max_weight;
+  bool colour;
 };
-struct ObjectBlockProjection {
-  alignas(64) std::array<int32_t, kProjectedVoxels> pixel;
-  alignas(64) std::array<float, kProjectedVoxels> range, sdf;
-  std::array<uint64_t, kProjectedVoxels / 64> update;
+struct ObjectBlockUpdate {
+  std::array<uint64_t, kProjectedVoxels / 64> changed;
+  alignas(64) std::array<int32_t, kProjectedVoxels> words0, words1, words2;  // working memory
 };
-void project_object_block(const ObjectBlockQuery& q, ObjectBlockProjection& out);
+void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels, ObjectBlockUpdate& out);
 
 // The background map (OccupancyMap::integrate): for each voxel in front of the camera that
 // falls inside the width x height image, its pixel (else -1), and there a miss where p.z <

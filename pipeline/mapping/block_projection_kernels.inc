@@ -117,15 +117,33 @@ inline Points project(const BlockGrid& g, int i) {
   return p;
 }
 
-void object_block(const ObjectBlockQuery& query, ObjectBlockProjection& out) {
-  const ObjectBlockQuery q = query;  // a copy: the stores to `out` cannot change it
+// std::min(1, x), std::clamp and ObjectVoxel::round_nearest, lane by lane, with the same
+// comparisons (and so the same results for every input).
+inline F min1(F x) { return x < 1.0f ? x : F{} + 1.0f; }
+inline F clamp_lanes(F x, float lo, float hi) {
+  return x < lo ? F{} + lo : (hi < x ? F{} + hi : x);
+}
+inline I round_lanes(F x) {
+  return __builtin_convertvector(x + (x >= 0.0f ? F{} + 0.5f : F{} - 0.5f), I);
+}
+
+void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBlockUpdate& out) {
+  const ObjectBlockQuery q = query;  // a copy: the stores to `voxels` cannot change it
+  uint8_t* const base = reinterpret_cast<uint8_t*>(voxels);
   const F fx0 = F{} + float(q.x0), fx1 = F{} + float(q.x1);
   const F fy0 = F{} + float(q.y0), fy1 = F{} + float(q.y1);
+  const float inv_trunc = 1.0f / q.truncation;
   I lane_offset;
-  for (int l = 0; l < LANES; ++l) lane_offset[l] = l * q.voxel_stride;
+  for (int l = 0; l < LANES; ++l) lane_offset[l] = l * int(sizeof(ObjectVoxel));
   const I free_word = I{} + int32_t(uint16_t(q.free_tsdf));
+  const I never = I{} + int32_t(ObjectVoxel::kNeverObserved);
+  const I no_foreground = I{} + int32_t(PixelLabel::kNoForeground);
+  const I foreground = I{} + int32_t(PixelLabel::kForeground);
+  int32_t* const words0 = out.words0.data();
+  int32_t* const words1 = out.words1.data();
+  int32_t* const words2 = out.words2.data();
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
-    uint64_t update = 0;
+    uint64_t changed = 0;
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
       const Points p = project(q.grid, i);
       const F fu = p.u + 0.5f, fv = p.v + 0.5f;
@@ -137,22 +155,73 @@ void object_block(const ObjectBlockQuery& query, ObjectBlockProjection& out) {
       const I pix = in ? iv * q.width + iu : I{} - 1;
       const F d = gather(q.depth_at, pix);
       const F along = d - p.z;
-      // In the order of Eigen's norm() of a 3-vector, x^2 + (y^2 + z^2), as the scalar code
-      // that reads this range and the decoder of the deltas compute it.
+      // In the order of Eigen's norm() of a 3-vector, x^2 + (y^2 + z^2).
       const F range = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z));
-      const F inv_z = p.iz;
-      const F sdf = along * range * inv_z;
-      const I tw = gather_words(q.voxels, lane_offset + i * q.voxel_stride);
-      const I held = ((tw & 0xFFFF) == free_word) & (((tw >> 16) & 0xFFFF) != 0);
+      const F sdf = along * range * p.iz;
+      const I offset = lane_offset + i * int(sizeof(ObjectVoxel));
+      // The voxel as three words: TSDF | weight << 16 (bytes 0-3), minimum range (bytes 4-5),
+      // r | g << 8 | b << 16 | foreground << 24 (bytes 6-9).
+      const I old0 = gather_words(base, offset);
+      const I tsdf = (old0 << 16) >> 16, weight = (old0 >> 16) & 0xFFFF;
+      const I held = ((old0 & 0xFFFF) == free_word) & (weight != 0);
       // As bits: GCC makes poor code of negated lane masks in the AVX-512 build.
-      const uint64_t keep = bits(along >= -q.behind) & ~bits(sdf < -q.truncation) &
-                            ~bits(held & ((along >= q.behind) | (sdf >= q.truncation)));
-      update |= keep << (i & 63);
-      store(out.pixel.data() + i, pix);
-      store(out.range.data() + i, range);
-      store(out.sdf.data() + i, sdf);
+      uint64_t keep = bits(along >= -q.behind) & ~bits(sdf < -q.truncation) &
+                      ~bits(held & ((along >= q.behind) | (sdf >= q.truncation)));
+      if (keep == 0) continue;
+      const I info = gather_words(reinterpret_cast<const uint8_t*>(q.pixel_at), pix * 4);
+      const I label = (info >> 24) & 0xFF;
+      keep &= ~bits((label == no_foreground) & (weight == 0));
+      if (keep == 0) continue;
+      const I old1 = gather_words(base, offset + 4) & 0xFFFF;
+      const I old2 = gather_words(base, offset + 6);
+
+      const F w = __builtin_convertvector(weight, F);
+      const F inv_w1 = 1.0f / (w + 1.0f);
+      const F tsdf_value = __builtin_convertvector(tsdf, F) / ObjectVoxel::kTsdfScale;
+      const F mixed = (tsdf_value * w + min1(sdf * inv_trunc)) * inv_w1;
+      const I new_tsdf = round_lanes(clamp_lanes(mixed, -1.0f, 1.0f) * ObjectVoxel::kTsdfScale);
+      const I new_weight = weight + 1 < q.max_weight ? weight + 1 : I{} + q.max_weight;
+      const I new0 = (new_tsdf & 0xFFFF) | (new_weight << 16);
+
+      const I near = sdf < q.truncation;
+      const F inv_near = old1 == never ? F{} + 1.0f : inv_w1;
+      auto average = [&](I old_value, I measured) {
+        const F a = __builtin_convertvector(old_value, F);
+        return round_lanes(a + (__builtin_convertvector(measured, F) - a) * inv_near);
+      };
+      I new2 = old2;
+      if (q.colour) {
+        I rgb = I{};
+        for (int c = 0; c < 3; ++c)
+          rgb |= (average((old2 >> (8 * c)) & 0xFF, (info >> (8 * c)) & 0xFF) & 0xFF) << (8 * c);
+        new2 = (new2 & 0xFF000000) | rgb;
+      }
+      const I target = label == foreground ? I{} + 255 : I{};
+      const I fg = average((old2 >> 24) & 0xFF, target);
+      const I fg_clamped = fg < 0 ? I{} : (fg > 255 ? I{} + 255 : fg);
+      new2 = label == no_foreground ? new2 : (new2 & 0x00FFFFFF) | (fg_clamped << 24);
+      new2 = near ? new2 : old2;
+      const I dist = round_lanes(clamp_lanes(range, 0.0f, ObjectVoxel::kMaxDistance) * 1000.0f);
+      const I new1 = near & (dist < old1) ? dist : old1;
+
+      keep &= bits((new0 != old0) | (new1 != old1) | (new2 != old2));
+      changed |= keep << (i & 63);
+      store(words0 + i, new0);
+      store(words1 + i, new1);
+      store(words2 + i, new2);
     }
-    out.update[size_t(word)] = update;
+    out.changed[size_t(word)] = changed;
+  }
+  // The writes come after all the reads: a gather of a line with a store still in flight stalls.
+  for (int word = 0; word < kProjectedVoxels / 64; ++word) {
+    for (uint64_t m = out.changed[size_t(word)]; m; m &= m - 1) {
+      const int i = 64 * word + __builtin_ctzll(m);
+      uint8_t* v = base + size_t(i) * sizeof(ObjectVoxel);
+      const uint16_t range_mm = uint16_t(words1[i]);
+      std::memcpy(v, &words0[i], 4);
+      std::memcpy(v + 4, &range_mm, 2);
+      std::memcpy(v + 6, &words2[i], 4);
+    }
   }
 }
 

@@ -110,6 +110,9 @@ void render_object_masks(const std::vector<const ObjectMap*>& objects, const Pin
     const uint32_t id = obj->id();
     // Blocks in storage order: the result does not depend on the order (see below).
     obj->for_each_block([&](const ObjectMap::Block& blk) {
+      uint64_t any_surface = 0;
+      for (uint64_t w : blk.surface) any_surface |= w;
+      if (!any_surface) return;  // nothing of it is drawn
       const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * float(B));
       const Eigen::Vector3f c_C = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r * B));
       if (c_C.z() + rad < z_near) return;

@@ -284,14 +284,13 @@ void ObjectMap::allocate_from_frame(const DepthFrame& frame, const Image<uint8_t
 }
 
 size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0,
-                            int x1, int y1, std::vector<float>& scratch) {
+                            int x1, int y1, Scratch& scratch) {
   const int16_t kFreeTsdf = ObjectVoxel::quantize_tsdf(1.0f);
   const PinholeCamera& cam = frame.camera;
   const Eigen::Isometry3f T_CW = frame.T_WC.inverse();
   const Eigen::Matrix3f R_CW = T_CW.linear();
   const float r = resolution_;
   const float trunc = truncation_;
-  const float inv_trunc = 1.0f / trunc;
   const float trunc_margin = trunc * (1.0f + 1e-5f);
   const float rad = 0.5f * std::sqrt(3.0f) * r * kBlockSize;
   const bool colour = !frame.rgb.empty();
@@ -313,16 +312,24 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
   // The depth each pixel of the box gives the update, -infinity where it gives none (labelled
   // skip, or invalid depth), at index 1 + pixel; index 0 (pixel -1, outside the box) is
   // -infinity too. A voxel is then behind its pixel's depth, or has none, by one comparison.
+  // Beside it, each pixel's colour and label, packed as the block update reads them.
   const float kNone = -std::numeric_limits<float>::infinity();
-  scratch.resize(labels.data.size() + 1);
-  float* const depth_at = scratch.data() + 1;
-  scratch[0] = kNone;
+  scratch.depth.resize(labels.data.size() + 1);
+  scratch.pixel.resize(labels.data.size() + 1);
+  float* const depth_at = scratch.depth.data() + 1;
+  uint32_t* const pixel_at = scratch.pixel.data() + 1;
+  depth_at[-1] = kNone;
+  pixel_at[-1] = 0;
   for (int y = y0; y < y1; ++y) {
     const size_t row = size_t(y) * size_t(labels.width);
     float* trow = &tile_max[size_t((y - y0) / kTile) * size_t(tw)];
     for (int x = x0; x < x1; ++x) {
       depth_at[row + size_t(x)] = kNone;
-      if (labels.data[row + size_t(x)] == uint8_t(PixelLabel::kSkip)) continue;
+      const uint8_t label = labels.data[row + size_t(x)];
+      const Rgb8 c = colour ? frame.rgb.data[row + size_t(x)] : Rgb8{};
+      pixel_at[row + size_t(x)] =
+          uint32_t(c.r) | uint32_t(c.g) << 8 | uint32_t(c.b) << 16 | uint32_t(label) << 24;
+      if (label == uint8_t(PixelLabel::kSkip)) continue;
       const float d = frame.depth.data[row + size_t(x)];
       if (!(d >= cam.d_min && d <= cam.d_max)) continue;
       depth_at[row + size_t(x)] = d;
@@ -333,10 +340,8 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
     }
   }
 
-  ObjectBlockProjection proj;  // of one block (pass 1 below)
+  ObjectBlockUpdate update;  // of one block (below)
   static_assert(kBlockVoxels == kProjectedVoxels);
-  static_assert(offsetof(ObjectVoxel, tsdf) == 0 && offsetof(ObjectVoxel, weight) == 2,
-                "the projection reads a voxel's TSDF and weight as its first four bytes");
   for (auto& bp : blocks_) {
     Block& blk = *bp;
     const Eigen::Vector3f corner_W = blk.coord.cast<float>() * (r * kBlockSize);
@@ -377,76 +382,39 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
       continue;
     }
     const Eigen::Vector3f base = T_CW * (corner_W + Eigen::Vector3f::Constant(0.5f * r));
-    // Pass 1, the voxels of the block at once (block_projection.hpp): each voxel's pixel, range
-    // and signed distance, and which voxels the update may change. sdf = (d - z) |p| / z is
-    // (d - z) times a factor >= 1 up to a few rounding errors: the voxels it would put behind
-    // the band, or in front of it where the voxel is held free, are found from d - z alone,
-    // with a margin far above those errors. A voxel already held at the truncation distance
-    // (free) that is measured free again is left as it is: counting such measurements in its
-    // weight would change every voxel in front of the surface at every frame (the deltas) and
-    // only make a later surface measurement there move it more slowly.
-    {
-      const ObjectBlockQuery query{.grid = block_grid(base, dx, dy, dz, cam),
-                                   .x0 = bx0,
-                                   .x1 = bx1,
-                                   .y0 = by0,
-                                   .y1 = by1,
-                                   .width = labels.width,
-                                   .depth_at = depth_at,
-                                   .behind = trunc_margin,
-                                   .truncation = trunc,
-                                   .voxels = reinterpret_cast<const uint8_t*>(blk.voxels.data()),
-                                   .voxel_stride = int(sizeof(ObjectVoxel)),
-                                   .free_tsdf = kFreeTsdf};
-      project_object_block(query, proj);
+    // The update of the block's voxels (block_projection.hpp), by these rules:
+    //  - sdf = (d - z) |p| / z is (d - z) times a factor >= 1 up to a few rounding errors: the
+    //    voxels it would put behind the band, or in front of it where the voxel is held free,
+    //    are found from d - z alone, with a margin far above those errors.
+    //  - A voxel already held at the truncation distance (free) that is measured free again is
+    //    left as it is: counting such measurements in its weight would change every voxel in
+    //    front of the surface at every frame (the deltas) and only make a later surface
+    //    measurement there move it more slowly.
+    //  - An undetected object's depth refines what is known of it and adds nothing: a new voxel
+    //    would start at the unknown foreground prior, which counts as foreground, so the render
+    //    would spread over whatever surface lies next to the object (another chair, the floor)
+    //    and take later detections of it.
+    //  - Colour and foreground are only measured near the surface; the first such measurement
+    //    (no minimum distance yet) replaces the initial values, later ones are averaged with
+    //    the voxel's weight.
+    const ObjectBlockQuery query{.grid = block_grid(base, dx, dy, dz, cam),
+                                 .x0 = bx0,
+                                 .x1 = bx1,
+                                 .y0 = by0,
+                                 .y1 = by1,
+                                 .width = labels.width,
+                                 .depth_at = depth_at,
+                                 .pixel_at = pixel_at,
+                                 .behind = trunc_margin,
+                                 .truncation = trunc,
+                                 .free_tsdf = kFreeTsdf,
+                                 .max_weight = max_w,
+                                 .colour = colour};
+    integrate_object_block(query, blk.voxels.data(), update);
+    for (size_t w = 0; w < update.changed.size(); ++w) {
+      blk.changed[w] |= update.changed[w];
+      changed += size_t(std::popcount(update.changed[w]));
     }
-    for (size_t word = 0; word < proj.update.size(); ++word)
-      for (uint64_t m = proj.update[word]; m; m &= m - 1) {
-        const int i = int(word * 64) + __builtin_ctzll(m);
-        const int32_t pix = proj.pixel[size_t(i)];
-        const float range = proj.range[size_t(i)];
-        const float sdf = proj.sdf[size_t(i)];
-        const uint8_t label = labels.data[size_t(pix)];
-        ObjectVoxel& vox = blk.voxels[size_t(i)];
-        // An undetected object's depth refines what is known of it and adds nothing: a new
-        // voxel would start at the unknown foreground prior, which counts as foreground, so
-        // the render would spread over whatever surface lies next to the object (another
-        // chair, the floor) and take later detections of it.
-        if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) continue;
-        const ObjectVoxel before = vox;
-        const float w = float(vox.weight);
-        const float inv_w1 = 1.0f / (w + 1.0f);
-        const float tsdf = std::min(1.0f, sdf * inv_trunc);
-        vox.tsdf = ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + tsdf) * inv_w1);
-        vox.weight = uint16_t(std::min(int(vox.weight) + 1, max_w));
-        if (sdf < trunc) {
-          // Colour and foreground are only measured near the surface; the first such
-          // measurement (no minimum distance yet) replaces the initial values, later ones
-          // are averaged with the voxel's weight.
-          const bool first = vox.min_distance_mm == ObjectVoxel::kNeverObserved;
-          const float inv_near = first ? 1.0f : 1.0f / (w + 1.0f);
-          if (colour) {
-            const Rgb8 m = frame.rgb.data[size_t(pix)];
-            auto avg = [&](uint8_t a, uint8_t b) {
-              return uint8_t(
-                  ObjectVoxel::round_nearest(float(a) + (float(b) - float(a)) * inv_near));
-            };
-            vox.colour = {avg(vox.colour.r, m.r), avg(vox.colour.g, m.g), avg(vox.colour.b, m.b)};
-          }
-          vox.min_distance_mm =
-              std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
-          if (label != uint8_t(PixelLabel::kNoForeground)) {
-            const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
-            const float fg = float(vox.foreground);
-            vox.foreground =
-                uint8_t(std::clamp(ObjectVoxel::round_nearest(fg + (m - fg) * inv_near), 0, 255));
-          }
-        }
-        if (!(vox == before)) {
-          blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
-          ++changed;
-        }
-      }
   }
   return changed;
 }

@@ -168,8 +168,12 @@ class ObjectMap {
   // Projective TSDF update (weighted averages) of every allocated voxel whose pixel is
   // labelled; marks changed voxels. Returns the number of voxels whose value changed.
   // `scratch` is working memory the caller keeps between calls (no value carried over).
+  struct Scratch {
+    std::vector<float> depth;
+    std::vector<uint32_t> pixel;
+  };
   size_t integrate(const DepthFrame& frame, const Image<uint8_t>& labels, int x0, int y0, int x1,
-                   int y1, std::vector<float>& scratch);
+                   int y1, Scratch& scratch);
   // Drops blocks allocated since `first_new_block` that hold no observed voxel (so the block
   // set is exactly what deltas reproduce), and recomputes bounds.
   void drop_unobserved_blocks(size_t first_new_block);

@@ -89,7 +89,7 @@ class ObjectMaps {
   Image<uint8_t> labels_;                 // scratch, all kSkip between calls
   ObjectMaskImage rendered_;              // scratch of integrate(): the render of the known objects
   Image<float> zbuf_;                     // and its depth buffer
-  std::vector<float> integrate_scratch_;  // ObjectMap::integrate's working memory
+  ObjectMap::Scratch integrate_scratch_;  // ObjectMap::integrate's working memory
 };
 
 }  // namespace semexp::pipeline

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -62,5 +63,10 @@ struct ObjectVoxelFloat {
 };
 
 static_assert(sizeof(ObjectVoxel) == 10, "ObjectVoxel is expected to pack into 10 bytes");
+// The block update (block_projection.hpp) reads and writes voxels as these little-endian bytes.
+static_assert(offsetof(ObjectVoxel, tsdf) == 0 && offsetof(ObjectVoxel, weight) == 2 &&
+                  offsetof(ObjectVoxel, min_distance_mm) == 4 &&
+                  offsetof(ObjectVoxel, colour) == 6 && offsetof(ObjectVoxel, foreground) == 9,
+              "ObjectVoxel's layout is what the block update reads");
 
 }  // namespace semexp::pipeline

@@ -35,35 +35,53 @@ std::vector<int> available_lanes() {
   return out;
 }
 
-// The contract of project_object_block, voxel by voxel, in plain code.
-struct Expected {
-  int32_t pixel;
-  float range, sdf;
-  bool update;
-};
-Expected reference(const ObjectBlockQuery& q, int i) {
+// The contract of integrate_object_block, voxel by voxel, in plain scalar code: the update
+// rules as ObjectMap::integrate states them.
+bool reference_update(const ObjectBlockQuery& q, int i, ObjectVoxel& vox) {
   const BlockGrid& g = q.grid;
   const float fx = float(i & 7), fy = float((i >> 3) & 7), fz = float(i >> 6);
   Eigen::Vector3f p;
   for (int a = 0; a < 3; ++a)
     p[a] = ((g.origin[a] + fz * g.step_z[a]) + fy * g.step_y[a]) + fx * g.step_x[a];
-  Expected e{-1, p.norm(), 0.0f, false};
-  if (!(p.z() > 1e-4f)) return e;
+  if (!(p.z() > 1e-4f)) return false;
   const float iz = 1.0f / p.z();
   const float u = g.fx * p.x() * iz + g.cx + 0.5f, v = g.fy * p.y() * iz + g.cy + 0.5f;
-  if (!(u >= float(q.x0) && u < float(q.x1) && v >= float(q.y0) && v < float(q.y1))) return e;
-  e.pixel = int32_t(std::floor(v)) * q.width + int32_t(std::floor(u));
-  const float d = q.depth_at[e.pixel];
-  e.sdf = (d - p.z()) * e.range * iz;
-  int16_t tsdf;
-  uint16_t weight;
-  std::memcpy(&tsdf, q.voxels + i * q.voxel_stride, 2);
-  std::memcpy(&weight, q.voxels + i * q.voxel_stride + 2, 2);
-  const bool held = tsdf == q.free_tsdf && weight > 0;
+  if (!(u >= float(q.x0) && u < float(q.x1) && v >= float(q.y0) && v < float(q.y1))) return false;
+  const int pix = int(std::floor(v)) * q.width + int(std::floor(u));
+  const float d = q.depth_at[pix];
+  const uint8_t label = uint8_t(q.pixel_at[pix] >> 24);
+  const float range = p.norm();
+  const float sdf = (d - p.z()) * range * iz;
+  const bool held = vox.tsdf == q.free_tsdf && vox.weight > 0;
   const float along = d - p.z();
-  e.update = along >= -q.behind && !(e.sdf < -q.truncation) &&
-             !(held && (along >= q.behind || e.sdf >= q.truncation));
-  return e;
+  if (!(along >= -q.behind) || sdf < -q.truncation) return false;
+  if (held && (along >= q.behind || sdf >= q.truncation)) return false;
+  if (label == uint8_t(PixelLabel::kNoForeground) && vox.weight == 0) return false;
+  const ObjectVoxel before = vox;
+  const float w = float(vox.weight);
+  const float inv_w1 = 1.0f / (w + 1.0f);
+  const float inv_trunc = 1.0f / q.truncation;
+  vox.tsdf =
+      ObjectVoxel::quantize_tsdf((vox.tsdf_value() * w + std::min(1.0f, sdf * inv_trunc)) * inv_w1);
+  vox.weight = uint16_t(std::min(int(vox.weight) + 1, q.max_weight));
+  if (sdf < q.truncation) {
+    const float inv_near = vox.min_distance_mm == ObjectVoxel::kNeverObserved ? 1.0f : inv_w1;
+    auto avg = [&](uint8_t a, float b) {
+      return ObjectVoxel::round_nearest(float(a) + (b - float(a)) * inv_near);
+    };
+    if (q.colour) {
+      const uint32_t c = q.pixel_at[pix];
+      vox.colour = {uint8_t(avg(vox.colour.r, float(c & 0xFF))),
+                    uint8_t(avg(vox.colour.g, float((c >> 8) & 0xFF))),
+                    uint8_t(avg(vox.colour.b, float((c >> 16) & 0xFF)))};
+    }
+    vox.min_distance_mm = std::min(vox.min_distance_mm, ObjectVoxel::quantize_distance(range));
+    if (label != uint8_t(PixelLabel::kNoForeground)) {
+      const float m = label == uint8_t(PixelLabel::kForeground) ? 255.0f : 0.0f;
+      vox.foreground = uint8_t(std::clamp(avg(vox.foreground, m), 0, 255));
+    }
+  }
+  return !(vox == before);
 }
 
 TEST(BlockProjection, EveryObjectBuildMatchesThePlainReference) {
@@ -77,22 +95,27 @@ TEST(BlockProjection, EveryObjectBuildMatchesThePlainReference) {
   cam.cx = 31.5f;
   cam.cy = 23.5f;
   std::vector<float> depth(size_t(W) * H + 1);
-  std::vector<uint8_t> voxels(512 * 10);
-  size_t updates = 0, in_box = 0;
+  std::vector<uint32_t> pixel(depth.size());
+  size_t changes = 0, unchanged = 0;
   for (int trial = 0; trial < 200; ++trial) {
-    // Depth: a slanted plane with holes (-infinity) and a NaN or two.
+    // Depth: a slanted plane with holes (-infinity) and a NaN or two; every label.
     depth[0] = -std::numeric_limits<float>::infinity();
+    pixel[0] = 0;
     for (size_t k = 1; k < depth.size(); ++k) {
       const float r = uni(rng);
       depth[k] = r < -0.9f    ? -std::numeric_limits<float>::infinity()
                  : r > 0.995f ? std::numeric_limits<float>::quiet_NaN()
                               : 1.0f + 0.3f * float(k % size_t(W)) / float(W) + 0.01f * r;
+      pixel[k] = (uint32_t(rng()) & 0xFFFFFF) | uint32_t(1 + rng() % 3) << 24;
     }
-    for (size_t v = 0; v < 512; ++v) {
-      const int16_t tsdf = uni(rng) < 0.0f ? int16_t(32767) : int16_t(uni(rng) * 32767.0f);
-      const uint16_t weight = uni(rng) < -0.5f ? 0 : uint16_t(1 + (v % 7));
-      std::memcpy(&voxels[v * 10], &tsdf, 2);
-      std::memcpy(&voxels[v * 10 + 2], &weight, 2);
+    std::vector<ObjectVoxel> voxels(512);
+    for (ObjectVoxel& v : voxels) {
+      const float r = uni(rng);
+      v.tsdf = r < -0.3f ? int16_t(32767) : int16_t(uni(rng) * 32767.0f);
+      v.weight = uni(rng) < -0.5f ? 0 : uint16_t(1 + rng() % 120);
+      v.min_distance_mm = uni(rng) < 0.0f ? ObjectVoxel::kNeverObserved : uint16_t(rng() % 3000);
+      v.colour = {uint8_t(rng()), uint8_t(rng()), uint8_t(rng())};
+      v.foreground = uint8_t(rng());
     }
     const Eigen::Matrix3f R =
         Eigen::AngleAxisf(0.4f * uni(rng), Eigen::Vector3f(uni(rng), uni(rng), 1.0f).normalized())
@@ -103,43 +126,46 @@ TEST(BlockProjection, EveryObjectBuildMatchesThePlainReference) {
     ObjectBlockQuery q{};
     q.grid = block_grid(origin, R.col(0) * res, R.col(1) * res, R.col(2) * res, cam);
     q.x0 = int(10 * (uni(rng) + 1.0f));
-    q.x1 = q.x0 + 10 + int(20 * (uni(rng) + 1.0f));
+    q.x1 = std::min(W, q.x0 + 10 + int(20 * (uni(rng) + 1.0f)));
     q.y0 = int(5 * (uni(rng) + 1.0f));
     q.y1 = std::min(H, q.y0 + 10 + int(15 * (uni(rng) + 1.0f)));
-    q.x1 = std::min(W, q.x1);
     q.width = W;
     q.depth_at = depth.data() + 1;
+    q.pixel_at = pixel.data() + 1;
     q.truncation = 4 * res;
     q.behind = q.truncation * 1.00001f;
-    q.voxels = voxels.data();
-    q.voxel_stride = 10;
     q.free_tsdf = 32767;
+    q.max_weight = 100;
+    q.colour = trial % 5 != 0;
+    std::vector<ObjectVoxel> expected = voxels;
+    std::array<bool, 512> expected_changed{};
+    for (int i = 0; i < 512; ++i) {
+      expected_changed[size_t(i)] = reference_update(q, i, expected[size_t(i)]);
+      changes += expected_changed[size_t(i)];
+      unchanged += !expected_changed[size_t(i)];
+    }
     for (int lanes : available_lanes()) {
       Lanes use(lanes);
-      ObjectBlockProjection out;
-      project_object_block(q, out);
+      std::vector<ObjectVoxel> got = voxels;
+      ObjectBlockUpdate out;
+      integrate_object_block(q, got.data(), out);
       for (int i = 0; i < 512; ++i) {
-        const Expected e = reference(q, i);
-        const bool update = (out.update[size_t(i) / 64] >> (i % 64)) & 1;
-        ASSERT_EQ(out.pixel[size_t(i)], e.pixel)
+        const bool changed = (out.changed[size_t(i) / 64] >> (i % 64)) & 1;
+        ASSERT_EQ(changed, expected_changed[size_t(i)])
             << lanes << " lanes, trial " << trial << " voxel " << i;
-        ASSERT_EQ(update, e.update) << lanes << " lanes, trial " << trial << " voxel " << i;
-        if (e.pixel < 0) continue;
-        ASSERT_EQ(std::memcmp(&out.range[size_t(i)], &e.range, 4), 0) << lanes << " lanes";
-        if (e.update) {
-          ASSERT_EQ(std::memcmp(&out.sdf[size_t(i)], &e.sdf, 4), 0) << lanes << " lanes";
-        }
-        if (lanes == 4) {
-          in_box += 1;
-          updates += e.update;
-        }
+        const ObjectVoxel &a = got[size_t(i)], &e = expected[size_t(i)];
+        ASSERT_TRUE(a == e) << lanes << " lanes, trial " << trial << " voxel " << i << ": tsdf "
+                            << a.tsdf << " / " << e.tsdf << ", weight " << a.weight << " / "
+                            << e.weight << ", range " << a.min_distance_mm << " / "
+                            << e.min_distance_mm << ", colour " << int(a.colour.r) << " / "
+                            << int(e.colour.r) << ", foreground " << int(a.foreground) << " / "
+                            << int(e.foreground);
       }
     }
   }
-  // The trials reach every case: voxels outside the box, inside it, and updated or not.
-  EXPECT_GT(in_box, 10000u);
-  EXPECT_GT(updates, 1000u);
-  EXPECT_LT(updates, in_box * 9 / 10);
+  // The trials reach both outcomes often.
+  EXPECT_GT(changes, 5000u);
+  EXPECT_GT(unchanged, 5000u);
 }
 
 // The contract of project_background_block, voxel by voxel.
