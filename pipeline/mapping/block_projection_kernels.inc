@@ -117,6 +117,51 @@ inline Points project(const BlockGrid& g, int i) {
   return p;
 }
 
+// Voxels i .. i + LANES - 1 as three words each: bytes 0-3, 4-7 and 6-9. Gathers elsewhere; in
+// the AVX-512 build, from their 160 contiguous bytes by word permutes (a gather of 16 lanes
+// costs more here than the three loads and six permutes).
+struct VoxelWords {
+  I w0, w1, w2;
+};
+#if LANES == 16
+// Word permute indices: lane l takes words 5 l + j and 5 l + j + 1 of the 80 loaded; from
+// words 0-63 (two registers) or 32-95 (the second and third), by `high`.
+template <int J>
+struct VoxelPermute {
+  alignas(64) uint16_t low[32], high[32];
+  uint32_t use_high = 0;
+  constexpr VoxelPermute() : low{}, high{} {
+    for (int k = 0; k < 32; ++k) {
+      const int src = 5 * (k / 2) + J + (k % 2);
+      low[k] = uint16_t(src & 63);
+      high[k] = uint16_t((src - 32) & 63);
+      if (src >= 64) use_high |= uint32_t(1) << k;
+    }
+  }
+};
+template <int J>
+inline I voxel_pair(__m512i r0, __m512i r1, __m512i r2) {
+  static constexpr VoxelPermute<J> kP{};
+  const __m512i lo = _mm512_permutex2var_epi16(r0, _mm512_load_si512(kP.low), r1);
+  const __m512i hi = _mm512_permutex2var_epi16(r1, _mm512_load_si512(kP.high), r2);
+  return I(_mm512_mask_blend_epi16(__mmask32(kP.use_high), lo, hi));
+}
+#endif
+inline VoxelWords voxel_words(const uint8_t* base, int i, I offset) {
+#if LANES == 16
+  static_assert(sizeof(ObjectVoxel) == 10);
+  const uint8_t* p = base + size_t(i) * sizeof(ObjectVoxel);
+  const __m512i r0 = _mm512_loadu_si512(p), r1 = _mm512_loadu_si512(p + 64);
+  const __m512i r2 = _mm512_maskz_loadu_epi8(__mmask64(0xFFFFFFFFull), p + 128);  // 32 bytes
+  (void)offset;
+  return {voxel_pair<0>(r0, r1, r2), voxel_pair<2>(r0, r1, r2), voxel_pair<3>(r0, r1, r2)};
+#else
+  (void)i;
+  return {gather_words(base, offset), gather_words(base, offset + 4),
+          gather_words(base, offset + 6)};
+#endif
+}
+
 // std::min(1, x), std::clamp and ObjectVoxel::round_nearest, lane by lane, with the same
 // comparisons (and so the same results for every input).
 inline F min1(F x) { return x < 1.0f ? x : F{} + 1.0f; }
@@ -161,7 +206,8 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
       const I offset = lane_offset + i * int(sizeof(ObjectVoxel));
       // The voxel as three words: TSDF | weight << 16 (bytes 0-3), minimum range (bytes 4-5),
       // r | g << 8 | b << 16 | foreground << 24 (bytes 6-9).
-      const I old0 = gather_words(base, offset);
+      const VoxelWords old = voxel_words(base, i, offset);
+      const I old0 = old.w0;
       const I tsdf = (old0 << 16) >> 16, weight = (old0 >> 16) & 0xFFFF;
       const I held = ((old0 & 0xFFFF) == free_word) & (weight != 0);
       // As bits: GCC makes poor code of negated lane masks in the AVX-512 build.
@@ -172,8 +218,8 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
       const I label = (info >> 24) & 0xFF;
       keep &= ~bits((label == no_foreground) & (weight == 0));
       if (keep == 0) continue;
-      const I old1 = gather_words(base, offset + 4) & 0xFFFF;
-      const I old2 = gather_words(base, offset + 6);
+      const I old1 = old.w1 & 0xFFFF;
+      const I old2 = old.w2;
 
       const F w = __builtin_convertvector(weight, F);
       const F inv_w1 = 1.0f / (w + 1.0f);
