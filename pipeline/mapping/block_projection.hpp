@@ -53,7 +53,9 @@ inline BlockGrid block_grid(const Eigen::Vector3f& origin_C, const Eigen::Vector
 //    yet), and the minimum range falls to the voxel's range.
 // pixel_at[pixel] packs the pixel's colour and label as r | g << 8 | b << 16 | label << 24.
 // depth_at and pixel_at must be readable at -1 and at every pixel of the box. `changed` marks
-// the voxels whose value changed.
+// the voxels whose value changed, and for those (0 elsewhere) the state bits of ObjectMap::Block
+// as the new values give them: TSDF > 0, TSDF <= 0 (all updated voxels are observed),
+// foreground >= foreground_min, and foreground with |TSDF| < surface_tsdf_max.
 struct ObjectBlockQuery {
   BlockGrid grid;
   int x0, x1, y0, y1;
@@ -64,9 +66,10 @@ struct ObjectBlockQuery {
   int16_t free_tsdf;
   int max_weight;
   bool colour;
+  int foreground_min, surface_tsdf_max;
 };
 struct ObjectBlockUpdate {
-  std::array<uint64_t, kProjectedVoxels / 64> changed;
+  std::array<uint64_t, kProjectedVoxels / 64> changed, positive, negative, foreground, band;
   alignas(64) std::array<int32_t, kProjectedVoxels> words0, words1, words2;  // working memory
 };
 void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels, ObjectBlockUpdate& out);

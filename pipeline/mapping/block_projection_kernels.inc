@@ -188,7 +188,7 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
   int32_t* const words1 = out.words1.data();
   int32_t* const words2 = out.words2.data();
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
-    uint64_t changed = 0;
+    uint64_t changed = 0, positive = 0, negative = 0, is_foreground = 0, band = 0;
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
       const Points p = project(q.grid, i);
       const F fu = p.u + 0.5f, fv = p.v + 0.5f;
@@ -252,11 +252,21 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
 
       keep &= bits((new0 != old0) | (new1 != old1) | (new2 != old2));
       changed |= keep << (i & 63);
+      const I fg_now = ((new2 >> 24) & 0xFF) >= q.foreground_min;
+      const I magnitude = new_tsdf < 0 ? -new_tsdf : new_tsdf;
+      positive |= (bits(new_tsdf > 0) & keep) << (i & 63);
+      negative |= (bits(new_tsdf <= 0) & keep) << (i & 63);
+      is_foreground |= (bits(fg_now) & keep) << (i & 63);
+      band |= (bits(fg_now & (magnitude < q.surface_tsdf_max)) & keep) << (i & 63);
       store(words0 + i, new0);
       store(words1 + i, new1);
       store(words2 + i, new2);
     }
     out.changed[size_t(word)] = changed;
+    out.positive[size_t(word)] = positive;
+    out.negative[size_t(word)] = negative;
+    out.foreground[size_t(word)] = is_foreground;
+    out.band[size_t(word)] = band;
   }
   // The writes come after all the reads: a gather of a line with a store still in flight stalls.
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {

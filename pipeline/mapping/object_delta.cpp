@@ -193,6 +193,7 @@ Status apply_changed_blocks(ObjectMap& map, const std::vector<uint8_t>& payload,
     for (const auto& [i, v] : p.voxels) {
       blk.voxels[size_t(i)] = v;
       blk.changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+      blk.stale[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
     }
   }
   return Status::ok();

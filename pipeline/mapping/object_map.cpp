@@ -409,11 +409,19 @@ size_t ObjectMap::integrate(const DepthFrame& frame, const Image<uint8_t>& label
                                  .truncation = trunc,
                                  .free_tsdf = kFreeTsdf,
                                  .max_weight = max_w,
-                                 .colour = colour};
+                                 .colour = colour,
+                                 .foreground_min = foreground_min_,
+                                 .surface_tsdf_max = surface_tsdf_max_};
     integrate_object_block(query, blk.voxels.data(), update);
     for (size_t w = 0; w < update.changed.size(); ++w) {
-      blk.changed[w] |= update.changed[w];
-      changed += size_t(std::popcount(update.changed[w]));
+      const uint64_t now = update.changed[w];
+      blk.changed[w] |= now;
+      blk.stale[w] &= ~now;
+      blk.positive[w] = (blk.positive[w] & ~now) | update.positive[w];
+      blk.negative[w] = (blk.negative[w] & ~now) | update.negative[w];
+      blk.foreground[w] = (blk.foreground[w] & ~now) | update.foreground[w];
+      blk.band[w] = (blk.band[w] & ~now) | update.band[w];
+      changed += size_t(std::popcount(now));
     }
   }
   return changed;
@@ -496,14 +504,15 @@ void ObjectMap::refresh_surface(Block& b) {
 
 void ObjectMap::clear_changes() {
   revision_ = next_revision();
-  // The state bits of the changed voxels, then the crossing surface of every changed block and
+  // The state bits of the stale voxels, then the crossing surface of every changed block and
   // of its neighbours (a voxel's depends on its face neighbours).
   std::vector<Block*> refresh;
   for (auto& bp : blocks_) {
     Block& b = *bp;
     if (!b.any_changed()) continue;
-    for (size_t w = 0; w < b.changed.size(); ++w) {
-      const uint64_t changed = b.changed[w];
+    b.changed.fill(0);
+    for (size_t w = 0; w < b.stale.size(); ++w) {
+      const uint64_t changed = b.stale[w];
       if (!changed) continue;
       uint64_t pos = 0, neg = 0, fg = 0, band = 0;
       for (uint64_t m = changed; m; m &= m - 1) {
@@ -519,7 +528,7 @@ void ObjectMap::clear_changes() {
       b.negative[w] = (b.negative[w] & ~changed) | neg;
       b.foreground[w] = (b.foreground[w] & ~changed) | fg;
       b.band[w] = (b.band[w] & ~changed) | band;
-      b.changed[w] = 0;
+      b.stale[w] = 0;
     }
     refresh.push_back(&b);
     for (Block* o : b.neighbours) {
@@ -579,6 +588,7 @@ size_t ObjectMap::merge_from(const ObjectMap& other) {
       }
       if (!(v == before)) {
         blk->changed[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
+        blk->stale[size_t(i) >> 6] |= uint64_t(1) << (i & 63);
         ++changed;
       }
     }

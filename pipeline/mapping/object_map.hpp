@@ -88,6 +88,9 @@ class ObjectMap {
     // vanished from the render after a few frames (and its detection, no longer matching,
     // made a second object).
     std::array<uint64_t, kBlockVoxels / 64> positive{}, negative{}, foreground{}, band{};
+    // Changed voxels whose state bits are not yet those of their values (the integration sets
+    // them itself; a merge or a delta leaves them to clear_changes()).
+    std::array<uint64_t, kBlockVoxels / 64> stale{};
     std::array<uint64_t, kBlockVoxels / 64> surface{};
     // The face-neighbour blocks -x, +x, -y, +y, -z, +z (nullptr: none), kept by allocate()
     // and drop_unobserved_blocks().
