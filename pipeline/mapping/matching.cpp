@@ -8,7 +8,7 @@
 #include <tuple>
 
 #include "pipeline/mapping/block_projection.hpp"
-#include "pipeline/mapping/project4.hpp"
+#include "pipeline/mapping/vec4.hpp"
 
 namespace semexp::pipeline {
 

@@ -10,7 +10,7 @@
 
 #include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/marching_cubes.hpp"
-#include "pipeline/mapping/project4.hpp"
+#include "pipeline/mapping/vec4.hpp"
 
 namespace semexp::pipeline {
 

@@ -35,14 +35,31 @@ std::vector<int> available_lanes() {
   return out;
 }
 
-// The contract of integrate_object_block, voxel by voxel, in plain scalar code: the update
-// rules as ObjectMap::integrate states them.
-bool reference_update(const ObjectBlockQuery& q, int i, ObjectVoxel& vox) {
-  const BlockGrid& g = q.grid;
+// Voxel i's centre in the camera frame, as the grid defines it.
+Eigen::Vector3f grid_point(const BlockGrid& g, int i) {
   const float fx = float(i & 7), fy = float((i >> 3) & 7), fz = float(i >> 6);
   Eigen::Vector3f p;
   for (int a = 0; a < 3; ++a)
     p[a] = ((g.origin[a] + fz * g.step_z[a]) + fy * g.step_y[a]) + fx * g.step_x[a];
+  return p;
+}
+
+// A W x H camera of focal length f, principal point at the centre.
+PinholeCamera test_camera(int W, int H, float f) {
+  PinholeCamera cam;
+  cam.width = W;
+  cam.height = H;
+  cam.fx = cam.fy = f;
+  cam.cx = 0.5f * float(W - 1);
+  cam.cy = 0.5f * float(H - 1);
+  return cam;
+}
+
+// The contract of integrate_object_block, voxel by voxel, in plain scalar code: the update
+// rules as ObjectMap::integrate states them.
+bool reference_update(const ObjectBlockQuery& q, int i, ObjectVoxel& vox) {
+  const BlockGrid& g = q.grid;
+  const Eigen::Vector3f p = grid_point(g, i);
   if (!(p.z() > 1e-4f)) return false;
   const float iz = 1.0f / p.z();
   const float u = g.fx * p.x() * iz + g.cx + 0.5f, v = g.fy * p.y() * iz + g.cy + 0.5f;
@@ -88,12 +105,7 @@ TEST(BlockProjection, EveryObjectBuildMatchesThePlainReference) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
   const int W = 64, H = 48;
-  PinholeCamera cam;
-  cam.width = W;
-  cam.height = H;
-  cam.fx = cam.fy = 50.0f;
-  cam.cx = 31.5f;
-  cam.cy = 23.5f;
+  const PinholeCamera cam = test_camera(W, H, 50.0f);
   std::vector<float> depth(size_t(W) * H + 1);
   std::vector<uint32_t> pixel(depth.size());
   size_t changes = 0, unchanged = 0;
@@ -175,10 +187,7 @@ struct ExpectedBackground {
 };
 ExpectedBackground reference(const BackgroundBlockQuery& q, int i) {
   const BlockGrid& g = q.grid;
-  const float fx = float(i & 7), fy = float((i >> 3) & 7), fz = float(i >> 6);
-  Eigen::Vector3f p;
-  for (int a = 0; a < 3; ++a)
-    p[a] = ((g.origin[a] + fz * g.step_z[a]) + fy * g.step_y[a]) + fx * g.step_x[a];
+  const Eigen::Vector3f p = grid_point(g, i);
   const float cm = p.norm() * 100.0f + 0.5f;
   ExpectedBackground e{-1, cm >= 65534.0f ? 65534 : int32_t(cm), false, false, false};
   if (!(p.z() > 1e-4f)) return e;
@@ -198,12 +207,7 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
   const int W = 40, H = 30;
-  PinholeCamera cam;
-  cam.width = W;
-  cam.height = H;
-  cam.fx = cam.fy = 30.0f;
-  cam.cx = 19.5f;
-  cam.cy = 14.5f;
+  const PinholeCamera cam = test_camera(W, H, 30.0f);
   std::vector<float> near(size_t(W) * H), far(near.size());
   size_t misses = 0, hits = 0, outside = 0, cut_blocks = 0;
   for (int trial = 0; trial < 300; ++trial) {
