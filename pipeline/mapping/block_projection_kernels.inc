@@ -156,9 +156,16 @@ inline VoxelWords voxel_words(const uint8_t* base, int i, I offset) {
   (void)offset;
   return {voxel_pair<0>(r0, r1, r2), voxel_pair<2>(r0, r1, r2), voxel_pair<3>(r0, r1, r2)};
 #else
-  (void)i;
-  return {gather_words(base, offset), gather_words(base, offset + 4),
-          gather_words(base, offset + 6)};
+  // Lane by lane from the contiguous bytes (cheaper than three gathers).
+  (void)offset;
+  alignas(32) int32_t w[3][LANES];
+  const uint8_t* p = base + size_t(i) * sizeof(ObjectVoxel);
+  for (int l = 0; l < LANES; ++l) {
+    std::memcpy(&w[0][l], p + 10 * l, 4);
+    std::memcpy(&w[1][l], p + 10 * l + 4, 4);
+    std::memcpy(&w[2][l], p + 10 * l + 6, 4);
+  }
+  return {load_i(w[0]), load_i(w[1]), load_i(w[2])};
 #endif
 }
 
