@@ -1,10 +1,11 @@
 #pragma once
-// The voxel centres of one 8^3 block projected into a pinhole image, for the integration loops
-// of the background and object maps. Three builds of the same kernel: 4 lanes in SSE2 (plain
-// code off x86), 8 lanes with AVX2 and 16 with AVX-512, the widest the CPU has chosen at run
-// time. All do the same single-precision operations in the same order on every voxel (no build
-// contracts them into FMAs), so their results are identical bit for bit: the machine changes
-// the speed, never an output.
+// The per-voxel loops of the mapping code: the update of one 8^3 block of an object map, the
+// projection of one block of the background map, and the squares of the object mask render.
+// Each is built three times: 4 lanes in SSE2 (plain code off x86), 8 lanes with AVX2 and 16
+// with AVX-512, the widest the CPU has chosen at run time. All do the same single-precision
+// operations in the same order on every voxel (no build contracts them into FMAs), so their
+// results are identical bit for bit: the machine changes the speed, never an output. The
+// functions keep no state and may run on several threads at once.
 
 #include <Eigen/Core>
 #include <array>
@@ -46,7 +47,7 @@ inline BlockGrid block_grid(const Eigen::Vector3f& origin_C, const Eigen::Vector
 //  - skipped where d - p.z < -behind or sdf < -truncation (behind the band), where the voxel is
 //    held free (TSDF `free_tsdf`, weight > 0) and d - p.z >= behind or sdf >= truncation, and
 //    where the pixel's label is kNoForeground and the voxel was never observed;
-//  - otherwise TSDF and weight become the weighted average with min(1, sdf / truncation) and
+//  - otherwise TSDF and weight become the weighted average with min(1, sdf (1 / truncation)) and
 //    weight + 1 (at most max_weight); near the surface (sdf < truncation), colour (if `colour`)
 //    and foreground (towards 1 for kForeground, 0 for kBackground, unchanged for kNoForeground)
 //    are averaged the same way, or replaced at the first such measurement (no minimum range
@@ -102,8 +103,9 @@ struct PixelSquare {
 };
 void splat_squares(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids, int width);
 
-// The widest build the CPU supports is used, up to `max_lanes` (4, 8 or 16; tests compare the
-// builds). Returns the lane count in use after the call.
+// The widest build the CPU supports is used, up to `max_lanes` (4, 8 or 16; tests and benchmarks
+// compare the builds). Returns the lane count in use after the call. Not to be called while
+// mapping runs on another thread.
 int limit_projection_lanes(int max_lanes);
 int projection_lanes();  // the lane count in use
 
