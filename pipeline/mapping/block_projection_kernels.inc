@@ -117,9 +117,9 @@ inline Points project(const BlockGrid& g, int i) {
   return p;
 }
 
-// Voxels i .. i + LANES - 1 as three words each: bytes 0-3, 4-7 and 6-9. Gathers elsewhere; in
-// the AVX-512 build, from their 160 contiguous bytes by word permutes (a gather of 16 lanes
-// costs more here than the three loads and six permutes).
+// Voxels i .. i + LANES - 1 as three words each: bytes 0-3, 4-7 and 6-9, from their contiguous
+// bytes: by word permutes in the AVX-512 build, lane by lane in the others. Either costs less
+// than three gathers (on this project's Zen 5 machine a 16-lane gather takes about 19 cycles).
 struct VoxelWords {
   I w0, w1, w2;
 };
@@ -147,23 +147,20 @@ inline I voxel_pair(__m512i r0, __m512i r1, __m512i r2) {
   return I(_mm512_mask_blend_epi16(__mmask32(kP.use_high), lo, hi));
 }
 #endif
-inline VoxelWords voxel_words(const uint8_t* base, int i, I offset) {
+inline VoxelWords voxel_words(const uint8_t* base, int i) {
 #if LANES == 16
   static_assert(sizeof(ObjectVoxel) == 10);
   const uint8_t* p = base + size_t(i) * sizeof(ObjectVoxel);
   const __m512i r0 = _mm512_loadu_si512(p), r1 = _mm512_loadu_si512(p + 64);
   const __m512i r2 = _mm512_maskz_loadu_epi8(__mmask64(0xFFFFFFFFull), p + 128);  // 32 bytes
-  (void)offset;
   return {voxel_pair<0>(r0, r1, r2), voxel_pair<2>(r0, r1, r2), voxel_pair<3>(r0, r1, r2)};
 #else
-  // Lane by lane from the contiguous bytes (cheaper than three gathers).
-  (void)offset;
   alignas(32) int32_t w[3][LANES];
-  const uint8_t* p = base + size_t(i) * sizeof(ObjectVoxel);
   for (int l = 0; l < LANES; ++l) {
-    std::memcpy(&w[0][l], p + 10 * l, 4);
-    std::memcpy(&w[1][l], p + 10 * l + 4, 4);
-    std::memcpy(&w[2][l], p + 10 * l + 6, 4);
+    const uint8_t* v = base + size_t(i + l) * sizeof(ObjectVoxel);
+    std::memcpy(&w[0][l], v, 4);
+    std::memcpy(&w[1][l], v + 4, 4);
+    std::memcpy(&w[2][l], v + 6, 4);
   }
   return {load_i(w[0]), load_i(w[1]), load_i(w[2])};
 #endif
@@ -185,8 +182,6 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
   const F fx0 = F{} + float(q.x0), fx1 = F{} + float(q.x1);
   const F fy0 = F{} + float(q.y0), fy1 = F{} + float(q.y1);
   const float inv_trunc = 1.0f / q.truncation;
-  I lane_offset;
-  for (int l = 0; l < LANES; ++l) lane_offset[l] = l * int(sizeof(ObjectVoxel));
   const I free_word = I{} + int32_t(uint16_t(q.free_tsdf));
   const I never = I{} + int32_t(ObjectVoxel::kNeverObserved);
   const I no_foreground = I{} + int32_t(PixelLabel::kNoForeground);
@@ -210,10 +205,9 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
       // In the order of Eigen's norm() of a 3-vector, x^2 + (y^2 + z^2).
       const F range = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z));
       const F sdf = along * range * p.iz;
-      const I offset = lane_offset + i * int(sizeof(ObjectVoxel));
       // The voxel as three words: TSDF | weight << 16 (bytes 0-3), minimum range (bytes 4-5),
       // r | g << 8 | b << 16 | foreground << 24 (bytes 6-9).
-      const VoxelWords old = voxel_words(base, i, offset);
+      const VoxelWords old = voxel_words(base, i);
       const I old0 = old.w0;
       const I tsdf = (old0 << 16) >> 16, weight = (old0 >> 16) & 0xFFFF;
       const I held = ((old0 & 0xFFFF) == free_word) & (weight != 0);
@@ -255,7 +249,7 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
       new2 = label == no_foreground ? new2 : (new2 & 0x00FFFFFF) | (fg_clamped << 24);
       new2 = near ? new2 : old2;
       const I dist = round_lanes(clamp_lanes(range, 0.0f, ObjectVoxel::kMaxDistance) * 1000.0f);
-      const I new1 = near & (dist < old1) ? dist : old1;
+      const I new1 = (near & (dist < old1)) ? dist : old1;
 
       keep &= bits((new0 != old0) | (new1 != old1) | (new2 != old2));
       changed |= keep << (i & 63);
