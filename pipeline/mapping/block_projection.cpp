@@ -120,6 +120,16 @@ void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProj
   narrow::background_block(q, out);
 }
 
+void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
+                             BackgroundBlockUpdate& out) {
+  uint8_t* const base = static_cast<uint8_t*>(voxels);
+#if SEMEXP_WIDE_PROJECTION
+  if (lanes_in_use() == 16) return avx512::background_update(q, base, out);
+  if (lanes_in_use() == 8) return avx2::background_update(q, base, out);
+#endif
+  narrow::background_update(q, base, out);
+}
+
 }  // namespace semexp::pipeline
 
 namespace semexp::pipeline {

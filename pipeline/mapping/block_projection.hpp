@@ -1,6 +1,7 @@
 #pragma once
 // The per-voxel loops of the mapping code: the update of one 8^3 block of an object map, the
-// projection of one block of the background map, and the squares of the object mask render.
+// projection and the update of one block of the background map, and the squares of the object
+// mask render.
 // Each is built three times: 4 lanes in SSE2 (plain code off x86), 8 lanes with AVX2 and 16
 // with AVX-512, the widest the CPU has chosen at run time. All do the same single-precision
 // operations in the same order on every voxel (no build contracts them into FMAs), so their
@@ -92,6 +93,38 @@ struct BackgroundBlockProjection {
   bool cut;
 };
 void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProjection& out);
+
+// The background map's log-odds update of one fine block (OccupancyMap::Impl::apply_update, voxel
+// by voxel), after project_background_block. Each voxel of `update` takes hit_q where its bit of
+// `hit` is set, else miss_q, clamped to [min_q, max_q]; its minimum range falls to the
+// projection's range for a hit (and for a miss with free_space_distance); a hit with `rgb_at`
+// (r | g << 8 | b << 16 per pixel) averages its colour with the weight (the hit count) and adds
+// one to the weight, up to colour_max_weight; every updated voxel is observed. Voxels are the
+// 8-byte OccupancyMap voxels, 512 of them: log-odds (int16), range (uint16, cm), r, g, b, meta
+// (bit 7 observed, bits 0-6 weight). Only voxels whose value changes are stored.
+//
+// Out: `changed` marks them; for them, `old0`/`old1` hold the old value as two words (bytes 0-3
+// and 4-7), `free` and `unknown` their new state (free: log-odds < free_threshold; unknown:
+// neither free nor > occupied_threshold; thresholds in stored units), and `fell` those whose old
+// log-odds was block_max_lo and fell. max_lo is the largest new log-odds among them
+// (INT16_MIN if none).
+struct BackgroundBlockUpdateQuery {
+  const BackgroundBlockProjection* projection;
+  std::array<uint64_t, kProjectedVoxels / 64> update;
+  const uint32_t* rgb_at;  // nullptr: no colour
+  int16_t hit_q, miss_q, min_q, max_q;
+  bool free_space_distance;
+  int colour_max_weight;  // <= 127
+  float free_threshold, occupied_threshold;
+  int16_t block_max_lo;
+};
+struct BackgroundBlockUpdate {
+  std::array<uint64_t, kProjectedVoxels / 64> changed, free, unknown, fell;
+  int16_t max_lo;
+  alignas(64) std::array<uint32_t, kProjectedVoxels> old0, old1;
+};
+void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
+                             BackgroundBlockUpdate& out);
 
 // Object mask rendering: each square [x0, x1] x [y0, y1] (inside the image, non-empty) takes
 // the pixels where z < zbuf, or z == zbuf and id < ids (nearest wins, equal depth the lower id:

@@ -318,6 +318,137 @@ void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjecti
   out.cut = cut != 0;
 }
 
+// Lanes l where bit l of b is set, as a lane mask.
+inline I lanes_of(uint64_t b) {
+  I lane_bit;
+  for (int l = 0; l < LANES; ++l) lane_bit[l] = int32_t(1) << l;
+  return ((I{} + int32_t(b & ((uint64_t(1) << LANES) - 1))) & lane_bit) != 0;
+}
+
+// Background voxels i .. i + LANES - 1 as two words each, bytes 0-3 (log-odds | range << 16) and
+// 4-7 (r | g << 8 | b << 16 | meta << 24): by two permutes of their 128 contiguous bytes in the
+// AVX-512 build, lane by lane in the others.
+struct BackgroundWords {
+  I w0, w1;
+};
+#if LANES == 16
+struct WordPermutes {
+  alignas(64) int32_t even[16], odd[16], first[16], second[16];
+  constexpr WordPermutes() : even{}, odd{}, first{}, second{} {
+    for (int k = 0; k < 16; ++k) {
+      even[k] = 2 * k;
+      odd[k] = 2 * k + 1;
+      // Interleaving back: word 2 j of a pair of registers is lane j of w0, word 2 j + 1 lane j
+      // of w1 (the second operand, indices 16 + j).
+      first[k] = (k % 2 ? 16 : 0) + k / 2;
+      second[k] = (k % 2 ? 16 : 0) + 8 + k / 2;
+    }
+  }
+};
+inline constexpr WordPermutes kWordPermutes{};
+#endif
+inline BackgroundWords background_words(const uint8_t* base, int i) {
+#if LANES == 16
+  const __m512i a = _mm512_loadu_si512(base + size_t(i) * 8);
+  const __m512i b = _mm512_loadu_si512(base + size_t(i) * 8 + 64);
+  return {I(_mm512_permutex2var_epi32(a, _mm512_load_si512(kWordPermutes.even), b)),
+          I(_mm512_permutex2var_epi32(a, _mm512_load_si512(kWordPermutes.odd), b))};
+#else
+  alignas(32) int32_t w[2][LANES];
+  for (int l = 0; l < LANES; ++l) {
+    std::memcpy(&w[0][l], base + size_t(i + l) * 8, 4);
+    std::memcpy(&w[1][l], base + size_t(i + l) * 8 + 4, 4);
+  }
+  return {load_i(w[0]), load_i(w[1])};
+#endif
+}
+// Stores the lanes of `lanes` (bits) back to voxels i .. i + LANES - 1.
+inline void store_background_words(uint8_t* base, int i, I w0, I w1, uint64_t lanes) {
+#if LANES == 16
+  const __m512i a =
+      _mm512_permutex2var_epi32(__m512i(w0), _mm512_load_si512(kWordPermutes.first), __m512i(w1));
+  const __m512i b =
+      _mm512_permutex2var_epi32(__m512i(w0), _mm512_load_si512(kWordPermutes.second), __m512i(w1));
+  _mm512_mask_storeu_epi64(base + size_t(i) * 8, __mmask8(lanes & 0xFF), a);
+  _mm512_mask_storeu_epi64(base + size_t(i) * 8 + 64, __mmask8((lanes >> 8) & 0xFF), b);
+#else
+  for (uint64_t m = lanes; m; m &= m - 1) {
+    const int l = __builtin_ctzll(m);
+    const int32_t x = w0[l], y = w1[l];
+    std::memcpy(base + size_t(i + l) * 8, &x, 4);
+    std::memcpy(base + size_t(i + l) * 8 + 4, &y, 4);
+  }
+#endif
+}
+
+void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
+                       BackgroundBlockUpdate& out) {
+  const BackgroundBlockUpdateQuery q = query;  // a copy: the stores to `base` cannot change it
+  const BackgroundBlockProjection& proj = *q.projection;
+  I max_lo = I{} + int32_t(INT16_MIN);
+  const int cap = q.colour_max_weight;
+  for (int word = 0; word < kProjectedVoxels / 64; ++word) {
+    const uint64_t update = q.update[size_t(word)], hit_bits = proj.hit[size_t(word)];
+    uint64_t changed = 0, is_free = 0, is_unknown = 0, fell = 0;
+    for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
+      const uint64_t upd = (update >> (i & 63)) & ((uint64_t(1) << LANES) - 1);
+      if (upd == 0) continue;
+      const BackgroundWords old = background_words(base, i);
+      const I hit = lanes_of(hit_bits >> (i & 63));
+      const I lo = (old.w0 << 16) >> 16, dist = (old.w0 >> 16) & 0xFFFF;
+      const I meta = (old.w1 >> 24) & 0xFF, weight = meta & 0x7F;
+      const I sum = lo + (hit ? I{} + q.hit_q : I{} + q.miss_q);
+      const I new_lo = sum < q.min_q ? I{} + q.min_q : (q.max_q < sum ? I{} + q.max_q : sum);
+      const I measured = q.free_space_distance
+                             ? load_i(proj.dist.data() + i)
+                             : (hit ? load_i(proj.dist.data() + i) : I{} + 0xFFFF);
+      const I new_dist = measured < dist ? measured : dist;
+      I new_w1 = (old.w1 & 0xFFFFFF) | ((weight | 0x80) << 24);
+      const uint64_t coloured = q.rgb_at ? bits(hit) & upd : 0;
+      if (coloured != 0) {
+        // The running average of ObjectMap::Impl::apply_update: (old w + c + n / 2) / n with
+        // n = w + 1, rounded down. The numerator is below 2^15 and n <= 128, so the single
+        // precision quotient is never within its rounding error of the next integer and
+        // truncating it gives the integer quotient.
+        const I col = lanes_of(coloured);
+        const I pixel = load_i(proj.pixel.data() + i);
+        const I c =
+            gather_words(reinterpret_cast<const uint8_t*>(q.rgb_at), (col ? pixel : I{}) * 4);
+        const I n = weight + 1;
+        const F nf = __builtin_convertvector(n, F);
+        I rgb = I{};
+        for (int k = 0; k < 3; ++k) {
+          const I num = ((old.w1 >> (8 * k)) & 0xFF) * weight + ((c >> (8 * k)) & 0xFF) + (n >> 1);
+          rgb |= __builtin_convertvector(__builtin_convertvector(num, F) / nf, I) << (8 * k);
+        }
+        const I new_weight = n < cap ? n : I{} + cap;
+        new_w1 = col ? rgb | ((new_weight | 0x80) << 24) : new_w1;
+      }
+      const I new_w0 = (new_lo & 0xFFFF) | (new_dist << 16);
+      const uint64_t ch = bits((new_w0 != old.w0) | (new_w1 != old.w1)) & upd;
+      if (ch == 0) continue;
+      const I chl = lanes_of(ch);
+      const F flo = __builtin_convertvector(new_lo, F);
+      const I below = flo<q.free_threshold, above = flo> q.occupied_threshold;
+      changed |= ch << (i & 63);
+      is_free |= (bits(below) & ch) << (i & 63);
+      is_unknown |= (~bits(below | above) & ch) << (i & 63);
+      fell |= (bits((meta >= 0x80) & (lo == q.block_max_lo) & (new_lo < lo)) & ch) << (i & 63);
+      max_lo = (chl & (new_lo > max_lo)) ? new_lo : max_lo;
+      store(reinterpret_cast<int32_t*>(out.old0.data()) + i, old.w0);
+      store(reinterpret_cast<int32_t*>(out.old1.data()) + i, old.w1);
+      store_background_words(base, i, new_w0, new_w1, ch);
+    }
+    out.changed[size_t(word)] = changed;
+    out.free[size_t(word)] = is_free;
+    out.unknown[size_t(word)] = is_unknown;
+    out.fell[size_t(word)] = fell;
+  }
+  int32_t m = INT16_MIN;
+  for (int l = 0; l < LANES; ++l) m = std::max(m, int32_t(max_lo[l]));
+  out.max_lo = int16_t(m);
+}
+
 void splat(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids, int width) {
   for (size_t k = 0; k < count; ++k) {
     const PixelSquare q = squares[k];

@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <numeric>
 #include <string>
@@ -301,11 +302,8 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
 }
 
 void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end) {
-  Block& b = blocks[bi];
-  BlockMask fr = b.free, un = b.unknown;
-  bool any = b.any_observed;
-  int16_t max_lo = any ? b.max_lo : std::numeric_limits<int16_t>::min();
-  bool max_fell = false;  // the voxel holding the largest log-odds now has less
+  const Block& b = blocks[bi];
+  MaskChange c;
   for (uint32_t i = begin; i < end; ++i) {
     const Voxel& was = entries[i].old;
     const Voxel& now = entries[i].v;
@@ -313,18 +311,32 @@ void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end)
       refresh_masks(bi);
       return;
     }
-    max_fell = max_fell || (was.observed() && was.lo == b.max_lo && now.lo < was.lo);
     const unsigned vi = entries[i].sub - 512u;
     const uint64_t bit = uint64_t(1) << (vi & 63);
     const Occupancy s = state(now);
-    fr[vi >> 6] = s == Occupancy::kFree ? fr[vi >> 6] | bit : fr[vi >> 6] & ~bit;
-    un[vi >> 6] = s == Occupancy::kUnknown ? un[vi >> 6] | bit : un[vi >> 6] & ~bit;
+    c.changed[vi >> 6] |= bit;
+    if (s == Occupancy::kFree) c.free[vi >> 6] |= bit;
+    if (s == Occupancy::kUnknown) c.unknown[vi >> 6] |= bit;
+    if (was.observed() && was.lo == b.max_lo && now.lo < was.lo) c.max_fell = true;
     if (now.observed()) {
-      any = true;
-      max_lo = std::max(max_lo, now.lo);
+      c.any_observed = true;
+      c.max_lo = std::max(c.max_lo, now.lo);
     }
   }
-  if (max_fell) {
+  apply_mask_change(bi, c);
+}
+
+void OccupancyMap::Impl::apply_mask_change(uint32_t bi, const MaskChange& c) {
+  Block& b = blocks[bi];
+  BlockMask fr, un;
+  for (int z = 0; z < 8; ++z) {
+    fr[z] = (b.free[z] & ~c.changed[z]) | c.free[z];
+    un[z] = (b.unknown[z] & ~c.changed[z]) | c.unknown[z];
+  }
+  const bool any = b.any_observed || c.any_observed;
+  int16_t max_lo =
+      std::max(b.any_observed ? b.max_lo : std::numeric_limits<int16_t>::min(), c.max_lo);
+  if (c.max_fell) {
     const Voxel* v = fine(b);
     max_lo = std::numeric_limits<int16_t>::min();
     for (int i = 0; i < kBlockVoxels; ++i)
@@ -343,10 +355,14 @@ void OccupancyMap::Impl::update_masks(uint32_t bi, uint32_t begin, uint32_t end)
 }
 
 void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old,
-                                          uint32_t entry_begin) {
+                                          uint32_t entry_begin, const MaskChange* masks) {
   Block& b = blocks[bi];
   const uint64_t morton = block_morton(b.key.x(), b.key.y(), b.key.z());
-  update_masks(bi, entry_begin, uint32_t(entries.size()));
+  if (masks) {
+    apply_mask_change(bi, *masks);
+  } else {
+    update_masks(bi, entry_begin, uint32_t(entries.size()));
+  }
   // A block collapses only when its voxels are all free or all the same, so all in one state:
   // a block of mixed states stays as it is.
   const bool one_state =
@@ -671,14 +687,29 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // Voxel-by-voxel update of one block (the surface band or a partly visible block).
   // Decides every voxel first, then applies: a block cut by the image border with no surface
   // hit is deferred (config.defer_border_blocks) without being allocated or refined.
-  struct Decision {
-    int16_t delta;
-    uint16_t dist;
-    int32_t pix;
-  };
-  std::array<Decision, kBlockVoxels> dec;  // of the voxels in `update` below
   BackgroundBlockProjection proj;
+  BackgroundBlockUpdate updated;
   static_assert(kBlockVoxels == kProjectedVoxels);
+  static_assert(offsetof(Voxel, lo) == 0 && offsetof(Voxel, dist) == 2 &&
+                    offsetof(Voxel, rgb) == 4 && offsetof(Voxel, meta) == 7,
+                "update_background_block's voxel layout");
+  if (rgb) {
+    m.rgb_words.resize(size_t(W) * H);
+    for (size_t i = 0; i < m.rgb_words.size(); ++i)
+      m.rgb_words[i] = uint32_t(rgb[i].r) | uint32_t(rgb[i].g) << 8 | uint32_t(rgb[i].b) << 16;
+  }
+  BackgroundBlockUpdateQuery update_query{.projection = &proj,
+                                          .update = {},
+                                          .rgb_at = rgb ? m.rgb_words.data() : nullptr,
+                                          .hit_q = m.hit_q,
+                                          .miss_q = m.miss_q,
+                                          .min_q = m.min_q,
+                                          .max_q = m.max_q,
+                                          .free_space_distance = m.config.free_space_distance,
+                                          .colour_max_weight = m.config.colour_max_weight,
+                                          .free_threshold = m.free_thr_q,
+                                          .occupied_threshold = m.occ_thr_q,
+                                          .block_max_lo = 0};
   auto grid_at = [&](const Eigen::Vector3f& p0_C) {
     return block_grid(p0_C, step_x, step_y, step_z, cam);
   };
@@ -698,29 +729,19 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     project_background_block(query, proj);
     const bool cut = proj.cut;
     bool hit = false, any = false;
-    // Pass 2: the update of each voxel that projects into the image and is not behind its
-    // surface, as the bits `update`.
-    std::array<uint64_t, kBlockVoxels / 64> update;
-    const int16_t miss_q = m.miss_q, hit_q = m.hit_q;
+    // The voxels that project into the image and are not behind its surface, as the bits
+    // `update`.
+    auto& update = update_query.update;
     for (int word = 0; word < kBlockVoxels / 64; ++word) {
       hit = hit || proj.hit[size_t(word)] != 0;
       uint64_t u = proj.miss[size_t(word)] | proj.hit[size_t(word)];
-      for (uint64_t left = u; left; left &= left - 1) {
-        const int idx = 64 * word + __builtin_ctzll(left);
-        const bool is_hit = (proj.hit[size_t(word)] >> (idx & 63)) & 1;
-        if (clip) {
+      if (clip) {
+        for (uint64_t left = u; left; left &= left - 1) {
+          const int idx = 64 * word + __builtin_ctzll(left);
           const Eigen::Vector3f pw =
               p0_W + Eigen::Vector3f(float(idx & 7), float((idx >> 3) & 7), float(idx >> 6)) * res;
-          if (!m.bounds.contains(pw)) {
-            u &= ~(uint64_t(1) << (idx & 63));
-            continue;
-          }
+          if (!m.bounds.contains(pw)) u &= ~(uint64_t(1) << (idx & 63));
         }
-        Decision& d = dec[size_t(idx)];
-        d.delta = is_hit ? hit_q : miss_q;
-        d.pix = proj.pixel[size_t(idx)];
-        d.dist =
-            is_hit || m.config.free_space_distance ? uint16_t(proj.dist[size_t(idx)]) : kNoDist;
       }
       update[size_t(word)] = u;
       any = any || u != 0;
@@ -741,13 +762,14 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
           m.is_free(m.blocks[bi].coarse)) {
         Block& b = m.blocks[bi];
         const Voxel old = b.coarse;
+        if (!m.config.free_space_distance) return;  // misses keep no range: as it was
         uint16_t dmin = old.dist, dmax = 0;
         bool all = true;
         for (int word = 0; word < kBlockVoxels / 64; ++word) {
           all = all && update[size_t(word)] == ~uint64_t(0);
           for (uint64_t left = update[size_t(word)]; left; left &= left - 1) {
-            const Decision& d = dec[size_t(64 * word + __builtin_ctzll(left))];
-            const uint16_t nd = std::min(old.dist, d.dist);
+            const int idx = 64 * word + __builtin_ctzll(left);
+            const uint16_t nd = std::min(old.dist, uint16_t(proj.dist[size_t(idx)]));
             dmin = std::min(dmin, nd);
             dmax = std::max(dmax, nd);
           }
@@ -765,19 +787,33 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     const Voxel old = b.coarse;
     m.expand(b);
     Voxel* vox = m.fine(b);
+    update_query.block_max_lo = b.max_lo;
+    update_background_block(update_query, vox, updated);
     const uint32_t begin = uint32_t(m.entries.size());
-    for (int word = 0; word < kBlockVoxels / 64; ++word)
-      for (uint64_t left = update[size_t(word)]; left; left &= left - 1) {
+    Impl::MaskChange masks;
+    for (int word = 0; word < kBlockVoxels / 64; ++word) {
+      const uint64_t ch = updated.changed[size_t(word)];
+      masks.changed[size_t(word)] = ch;
+      masks.free[size_t(word)] = updated.free[size_t(word)];
+      masks.unknown[size_t(word)] = updated.unknown[size_t(word)];
+      masks.max_fell = masks.max_fell || updated.fell[size_t(word)] != 0;
+      for (uint64_t left = ch; left; left &= left - 1) {
         const int idx = 64 * word + __builtin_ctzll(left);
-        const Decision& d = dec[size_t(idx)];
-        const Rgb8* col = (d.delta > 0 && rgb) ? rgb + d.pix : nullptr;
-        const Voxel before = vox[idx];
-        if (m.apply_update(vox[idx], d.delta, d.dist, col))
-          m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
+        const uint32_t w0 = updated.old0[size_t(idx)], w1 = updated.old1[size_t(idx)];
+        const Voxel before{int16_t(uint16_t(w0)), uint16_t(w0 >> 16),
+                           Rgb8{uint8_t(w1), uint8_t(w1 >> 8), uint8_t(w1 >> 16)},
+                           uint8_t(w1 >> 24)};
+        m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
       }
+    }
     // A fine block left as it was stays as it was: it did not collapse after its last change.
-    if (was_fine && m.entries.size() == begin) return;
-    m.finish_fine_edit(bi, was_fine, old, begin);
+    if (m.entries.size() == begin) {
+      if (was_fine) return;
+    } else {
+      masks.any_observed = true;  // every updated voxel is observed
+      masks.max_lo = updated.max_lo;
+    }
+    m.finish_fine_edit(bi, was_fine, old, begin, &masks);
   };
 
   // Every voxel of the block is in front of the measured surfaces: one miss for all.

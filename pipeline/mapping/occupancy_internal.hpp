@@ -317,6 +317,7 @@ struct OccupancyMap::Impl {
 
   // Per-update scratch, kept so that frames reuse its memory (fresh pages are costly).
   std::vector<float> near, far, reach;  // per-pixel update limits (integrate)
+  std::vector<uint32_t> rgb_words;      // the frame's colours as r | g << 8 | b << 16
   occupancy_detail::Pyramid pyramid;
   DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta
   std::vector<DeltaEntry> entries;
@@ -368,13 +369,26 @@ struct OccupancyMap::Impl {
   void release_slab(Block& b);
   // After editing a block's fine voxels: collapse if possible, record the delta group,
   // refresh summary and masks. `was_fine`/`old` describe the block before the edit.
-  void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin);
+  // The state bits of a block's edited voxels (`changed`): which are now free and which
+  // unknown, whether any is observed and the largest log-odds of those, and whether the
+  // voxel that held the block's largest log-odds has fallen.
+  struct MaskChange {
+    BlockMask changed = kMaskNone, free = kMaskNone, unknown = kMaskNone;
+    bool any_observed = false;
+    int16_t max_lo = std::numeric_limits<int16_t>::min();
+    bool max_fell = false;
+  };
+  // `masks`: the edited voxels' states as the block update computed them (else from the
+  // entries).
+  void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin,
+                        const MaskChange* masks = nullptr);
   void finish_coarse_edit(uint32_t bi, const Voxel& old);
   void refresh_masks(uint32_t bi);
   // refresh_masks after the edits entries[begin, end) of block bi's fine voxels, from the
   // block's current masks (those of its coarse value for a block just expanded) and the edited
   // voxels alone where that gives the same result.
   void update_masks(uint32_t bi, uint32_t begin, uint32_t end);
+  void apply_mask_change(uint32_t bi, const MaskChange& c);
   void update_frontiers();
   // The delta of the changes since the last one; `camera_W` is the position ranges were
   // measured from and `colour` whether the frame had colour (kind 4's header).

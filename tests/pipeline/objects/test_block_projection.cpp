@@ -264,6 +264,125 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
   EXPECT_LT(cut_blocks, 280u);
 }
 
+// The background update of one voxel, as the header states it (OccupancyMap's apply_update): the
+// voxel as its 8 bytes, log-odds, range, r, g, b, meta.
+struct BackgroundVoxel {
+  int16_t lo;
+  uint16_t dist;
+  uint8_t r, g, b, meta;
+};
+BackgroundVoxel reference_background(const BackgroundBlockUpdateQuery& q, BackgroundVoxel v, int i,
+                                     bool hit) {
+  const int sum = int(v.lo) + (hit ? q.hit_q : q.miss_q);
+  v.lo = int16_t(std::clamp(sum, int(q.min_q), int(q.max_q)));
+  if (hit || q.free_space_distance)
+    v.dist = std::min(v.dist, uint16_t(q.projection->dist[size_t(i)]));
+  int w = v.meta & 0x7f;
+  if (hit && q.rgb_at) {
+    const uint32_t c = q.rgb_at[q.projection->pixel[size_t(i)]];
+    const int n = w + 1;
+    v.r = uint8_t((v.r * w + int(c & 0xff) + n / 2) / n);
+    v.g = uint8_t((v.g * w + int((c >> 8) & 0xff) + n / 2) / n);
+    v.b = uint8_t((v.b * w + int((c >> 16) & 0xff) + n / 2) / n);
+    w = std::min(n, q.colour_max_weight);
+  }
+  v.meta = uint8_t(0x80 | w);
+  return v;
+}
+
+TEST(BlockProjection, EveryBackgroundUpdateBuildMatchesThePlainReference) {
+  std::mt19937 rng(17);
+  const int pixels = 97;
+  std::vector<uint32_t> rgb(pixels);
+  size_t changed_total = 0, coloured = 0, fell_total = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    for (auto& c : rgb) c = rng() & 0xffffff;
+    BackgroundBlockProjection proj{};
+    for (int i = 0; i < 512; ++i) {
+      proj.pixel[size_t(i)] = int32_t(rng() % pixels);
+      proj.dist[size_t(i)] = rng() % 3 == 0 ? 65534 : int32_t(rng() % 2000);
+    }
+    BackgroundBlockUpdateQuery q{};
+    q.projection = &proj;
+    for (int w = 0; w < 8; ++w) {
+      const uint64_t a = uint64_t(rng()) << 32 | rng(), b = uint64_t(rng()) << 32 | rng();
+      // Whole words empty or full as well as mixed ones.
+      q.update[size_t(w)] = w == trial % 8 ? 0 : w == (trial + 3) % 8 ? ~uint64_t(0) : a | b;
+      proj.hit[size_t(w)] =
+          (trial % 5 == 0 ? 0 : a & ~b & (uint64_t(rng()) << 32 | rng())) & q.update[size_t(w)];
+      proj.miss[size_t(w)] = q.update[size_t(w)] & ~proj.hit[size_t(w)];
+    }
+    q.rgb_at = trial % 3 == 0 ? nullptr : rgb.data();
+    q.hit_q = int16_t(850);
+    q.miss_q = int16_t(-400 - 5 * (trial % 3));
+    q.min_q = int16_t(-2000);
+    q.max_q = int16_t(3500);
+    q.free_space_distance = trial % 2 == 1;
+    q.colour_max_weight = trial % 4 == 0 ? 127 : 1 + int(rng() % 20);
+    q.free_threshold = -1200.0f + float(trial % 3);
+    q.occupied_threshold = 700.0f - 0.5f * float(trial % 2);
+    std::vector<BackgroundVoxel> before(512);
+    const int16_t lows[] = {q.min_q, q.max_q, int16_t(q.min_q + 5), -1200, 700, 0};
+    for (auto& v : before) {
+      v.lo = rng() % 4 == 0 ? lows[rng() % 6] : int16_t(int(rng() % 5501) - 2000);
+      v.dist = rng() % 3 == 0 ? 0xffff : uint16_t(rng() % 2000);
+      v.r = uint8_t(rng());
+      v.g = uint8_t(rng());
+      v.b = uint8_t(rng());
+      v.meta = rng() % 4 == 0 ? uint8_t(0) : uint8_t(0x80 | (rng() % (q.colour_max_weight + 1)));
+    }
+    q.block_max_lo = before[rng() % 512].lo;
+    std::vector<BackgroundVoxel> expected = before;
+    for (int i = 0; i < 512; ++i) {
+      if (!((q.update[size_t(i) / 64] >> (i % 64)) & 1)) continue;
+      expected[size_t(i)] =
+          reference_background(q, before[size_t(i)], i, (proj.hit[size_t(i) / 64] >> (i % 64)) & 1);
+    }
+    for (int lanes : available_lanes()) {
+      Lanes use(lanes);
+      std::vector<BackgroundVoxel> voxels = before;
+      BackgroundBlockUpdate out;
+      update_background_block(q, voxels.data(), out);
+      int32_t max_lo = INT16_MIN;
+      for (int i = 0; i < 512; ++i) {
+        const BackgroundVoxel& e = expected[size_t(i)];
+        const BackgroundVoxel& o = before[size_t(i)];
+        const BackgroundVoxel& v = voxels[size_t(i)];
+        const std::string at = std::to_string(lanes) + " lanes, trial " + std::to_string(trial) +
+                               " voxel " + std::to_string(i);
+        ASSERT_EQ(std::memcmp(&v, &e, 8), 0) << at;
+        const bool changed = std::memcmp(&e, &o, 8) != 0;
+        const auto bit = [&](const std::array<uint64_t, 8>& m) {
+          return bool((m[size_t(i) / 64] >> (i % 64)) & 1);
+        };
+        ASSERT_EQ(bit(out.changed), changed) << at;
+        if (!changed) {
+          ASSERT_FALSE(bit(out.free) || bit(out.unknown) || bit(out.fell)) << at;
+          continue;
+        }
+        ++changed_total;
+        coloured += bool(q.rgb_at && bit(proj.hit) && (e.r != o.r || e.g != o.g || e.b != o.b));
+        uint32_t w0, w1;
+        std::memcpy(&w0, &o, 4);
+        std::memcpy(&w1, reinterpret_cast<const uint8_t*>(&o) + 4, 4);
+        ASSERT_EQ(out.old0[size_t(i)], w0) << at;
+        ASSERT_EQ(out.old1[size_t(i)], w1) << at;
+        const bool is_free = float(e.lo) < q.free_threshold;
+        ASSERT_EQ(bit(out.free), is_free) << at;
+        ASSERT_EQ(bit(out.unknown), !is_free && !(float(e.lo) > q.occupied_threshold)) << at;
+        const bool fell = (o.meta & 0x80) && o.lo == q.block_max_lo && e.lo < o.lo;
+        ASSERT_EQ(bit(out.fell), fell) << at;
+        fell_total += fell;
+        max_lo = std::max(max_lo, int32_t(e.lo));
+      }
+      ASSERT_EQ(out.max_lo, max_lo) << lanes << " lanes, trial " << trial;
+    }
+  }
+  EXPECT_GT(changed_total, 100000u);
+  EXPECT_GT(coloured, 5000u);
+  EXPECT_GT(fell_total, 20u);
+}
+
 std::vector<test::Shape> scene() {
   return {test::Shape::box({4.0f, -4.0f, 0.0f}, {4.1f, 4.0f, 3.0f}, 0, {80, 80, 80}),
           test::Shape::box({2.0f, -0.45f, 0.0f}, {2.4f, -0.05f, 0.8f}, 1, {200, 30, 30}),
