@@ -78,14 +78,16 @@ void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels, Obje
 
 // The background map (OccupancyMap::integrate): for each voxel in front of the camera that
 // falls inside the width x height image, its pixel (else -1), and there a miss where p.z <
-// near[pixel], else a hit where p.z <= far[pixel]; its range |p| in centimetres as
-// quantise_dist rounds it (min(|p| 100 + 0.5, 65534), truncated). `cut` is whether any voxel
-// in front of the camera falls outside the image.
+// near, else a hit where p.z <= far, with (near, far) = limits[2 pixel], limits[2 pixel + 1].
+// For each hit, and each miss too with `miss_ranges`, its range |p| in centimetres as
+// quantise_dist rounds it (min(|p| 100 + 0.5, 65534), truncated); `dist` of other voxels is
+// left as it was or set to their range. `cut` is whether any voxel in front of the camera falls
+// outside the image.
 struct BackgroundBlockQuery {
   BlockGrid grid;
   int width, height;
-  const float* near;
-  const float* far;
+  const float* limits;  // near and far of each pixel, interleaved
+  bool miss_ranges;
 };
 struct BackgroundBlockProjection {
   alignas(64) std::array<int32_t, kProjectedVoxels> pixel, dist;

@@ -80,6 +80,38 @@ inline uint64_t bits(I m) {
 #endif
 }
 
+// The near and far limits of the pixel in each lane, from the interleaved pairs at `limits`
+// (every pair readable): one 64-bit gather per pair instead of two 32-bit ones.
+inline void gather_limits(const float* limits, I pixel, F& near, F& far) {
+#if LANES == 16
+  const __m512i index = __m512i(pixel);
+  const __m512 a =
+      _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_castsi512_si256(index), limits, 8));
+  const __m512 b =
+      _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_extracti32x8_epi32(index, 1), limits, 8));
+  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+  near = F(_mm512_permutex2var_ps(a, even, b));
+  far = F(_mm512_permutex2var_ps(a, _mm512_add_epi32(even, _mm512_set1_epi32(1)), b));
+#elif LANES == 8
+  const __m256i index = __m256i(pixel);
+  const auto* base = reinterpret_cast<const long long*>(limits);
+  const __m256 a =
+      _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_castsi256_si128(index), 8));
+  const __m256 b =
+      _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_extracti128_si256(index, 1), 8));
+  // Within each 128-bit half: a's pairs, then b's; the 64-bit permute puts a's first.
+  const __m256 n = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
+  const __m256 f = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
+  near = F(_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(n), _MM_SHUFFLE(3, 1, 2, 0))));
+  far = F(_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(f), _MM_SHUFFLE(3, 1, 2, 0))));
+#else
+  for (int l = 0; l < LANES; ++l) {
+    near[l] = limits[2 * size_t(pixel[l])];
+    far[l] = limits[2 * size_t(pixel[l]) + 1];
+  }
+#endif
+}
+
 struct Points {
   F x, y, z, u, v;
   F iz;  // 1 / z, and 1 behind the camera
@@ -298,18 +330,18 @@ void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjecti
       const I ix = __builtin_convertvector(ok ? p.u + 0.5f : F{}, I);
       const I iy = __builtin_convertvector(ok ? p.v + 0.5f : F{}, I);
       const I pix = ok ? iy * q.width + ix : I{} - 1;
-      if (bits(ok) != 0) {
-        // Lanes outside the image read pixel 0 (unmasked gathers are the fast ones) and drop
-        // it.
-        const I at = ok ? pix : I{};
-        const uint64_t is_miss = bits(ok & (p.z < gather(q.near, at)));
-        const uint64_t is_hit = bits(ok & (p.z <= gather(q.far, at))) & ~is_miss;
-        miss |= is_miss << (i & 63);
-        hit |= is_hit << (i & 63);
-      }
+      store(out.pixel.data() + i, pix);
+      if (bits(ok) == 0) continue;
+      // Lanes outside the image read pixel 0 (unmasked gathers are the fast ones) and drop it.
+      F near, far;
+      gather_limits(q.limits, ok ? pix : I{}, near, far);
+      const uint64_t is_miss = bits(ok & (p.z < near));
+      const uint64_t is_hit = bits(ok & (p.z <= far)) & ~is_miss;
+      miss |= is_miss << (i & 63);
+      hit |= is_hit << (i & 63);
+      if ((is_hit | (q.miss_ranges ? is_miss : 0)) == 0) continue;
       // In the order of Eigen's norm() of a 3-vector, as in the object kernel.
       const F cm = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z)) * 100.0f + 0.5f;
-      store(out.pixel.data() + i, pix);
       store(out.dist.data() + i, __builtin_convertvector(cm < 65534.0f ? cm : F{} + 65534.0f, I));
     }
     out.miss[size_t(word)] = miss;

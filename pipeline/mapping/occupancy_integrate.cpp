@@ -687,7 +687,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // Voxel-by-voxel update of one block (the surface band or a partly visible block).
   // Decides every voxel first, then applies: a block cut by the image border with no surface
   // hit is deferred (config.defer_border_blocks) without being allocated or refined.
-  BackgroundBlockProjection proj;
+  m.limits.resize(2 * size_t(W) * H);
+  for (size_t i = 0; i < near.size(); ++i) {
+    m.limits[2 * i] = near[i];
+    m.limits[2 * i + 1] = far[i];
+  }
+  BackgroundBlockProjection proj{};
   BackgroundBlockUpdate updated;
   static_assert(kBlockVoxels == kProjectedVoxels);
   static_assert(offsetof(Voxel, lo) == 0 && offsetof(Voxel, dist) == 2 &&
@@ -724,8 +729,11 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                        m.bounds.contains(p0_W + Eigen::Vector3f(7.0f, 7.0f, 7.0f) * res));
     // Pass 1, the voxels of the block at once (block_projection.hpp): each voxel's pixel, range
     // and whether it is a miss or a hit.
-    const BackgroundBlockQuery query{
-        .grid = grid_at(p0_C), .width = W, .height = H, .near = near.data(), .far = far.data()};
+    const BackgroundBlockQuery query{.grid = grid_at(p0_C),
+                                     .width = W,
+                                     .height = H,
+                                     .limits = m.limits.data(),
+                                     .miss_ranges = m.config.free_space_distance};
     project_background_block(query, proj);
     const bool cut = proj.cut;
     bool hit = false, any = false;

@@ -198,8 +198,8 @@ ExpectedBackground reference(const BackgroundBlockQuery& q, int i) {
     return e;
   }
   e.pixel = int32_t(v + 0.5f) * q.width + int32_t(u + 0.5f);
-  e.miss = p.z() < q.near[e.pixel];
-  e.hit = !e.miss && p.z() <= q.far[e.pixel];
+  e.miss = p.z() < q.limits[2 * size_t(e.pixel)];
+  e.hit = !e.miss && p.z() <= q.limits[2 * size_t(e.pixel) + 1];
   return e;
 }
 
@@ -227,8 +227,13 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
     q.grid = block_grid(origin, R.col(0) * res, R.col(1) * res, R.col(2) * res, cam);
     q.width = W;
     q.height = H;
-    q.near = near.data();
-    q.far = far.data();
+    std::vector<float> limits;
+    for (size_t k = 0; k < near.size(); ++k) {
+      limits.push_back(near[k]);
+      limits.push_back(far[k]);
+    }
+    q.limits = limits.data();
+    q.miss_ranges = trial % 2 == 0;
     bool cut = false;
     std::vector<ExpectedBackground> expected;
     for (int i = 0; i < 512; ++i) {
@@ -252,8 +257,10 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
             << lanes << " lanes, trial " << trial << " voxel " << i;
         ASSERT_EQ(miss, e.miss) << lanes << " lanes, trial " << trial << " voxel " << i;
         ASSERT_EQ(hit, e.hit) << lanes << " lanes, trial " << trial << " voxel " << i;
-        ASSERT_EQ(out.dist[size_t(i)], e.dist)
-            << lanes << " lanes, trial " << trial << " voxel " << i;
+        if (e.hit || (q.miss_ranges && e.miss)) {
+          ASSERT_EQ(out.dist[size_t(i)], e.dist)
+              << lanes << " lanes, trial " << trial << " voxel " << i;
+        }
       }
     }
   }
