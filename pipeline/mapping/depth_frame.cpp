@@ -1,6 +1,8 @@
 #include "pipeline/mapping/depth_frame.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace semexp::pipeline {
@@ -39,6 +41,20 @@ Status validate(const PinholeCamera& camera) {
   return Status::ok();
 }
 
+size_t first_bad_depth(const float* depth, size_t n) {
+  constexpr size_t kBlock = 256;
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (size_t at = 0; at < n; at += kBlock) {
+    const size_t end = std::min(n, at + kBlock);
+    int bad = 0;
+    for (size_t i = at; i < end; ++i) bad |= int(!((depth[i] >= 0.0f) & (depth[i] <= kMax)));
+    if (!bad) continue;
+    for (size_t i = at; i < end; ++i)
+      if (!(depth[i] >= 0.0f && depth[i] <= kMax)) return i;
+  }
+  return n;
+}
+
 Status validate(const DepthFrame& frame) {
   if (Status s = validate(frame.camera); !s) return s;
   const int w = frame.camera.width, h = frame.camera.height;
@@ -52,17 +68,14 @@ Status validate(const DepthFrame& frame) {
     return bad("rgb image: size " + std::to_string(frame.rgb.width) + "x" +
                std::to_string(frame.rgb.height) + " does not match the camera's " +
                std::to_string(w) + "x" + std::to_string(h) + " (leave it empty for no colour)");
-  for (int y = 0; y < h; ++y) {
-    const float* row = frame.depth.data.data() + size_t(y) * size_t(w);
-    for (int x = 0; x < w; ++x) {
-      const float d = row[x];
-      if (std::isfinite(d) && d >= 0.0f) continue;
-      const std::string where =
-          "depth pixel (" + std::to_string(x) + ", " + std::to_string(y) + "): ";
-      if (std::isnan(d)) return bad(where + "NaN");
-      if (std::isinf(d)) return bad(where + "infinite (" + fmt(d) + ")");
-      return bad(where + "negative (" + fmt(d) + " m)");
-    }
+  if (const size_t i = first_bad_depth(frame.depth.data.data(), frame.depth.data.size());
+      i < frame.depth.data.size()) {
+    const float d = frame.depth.data[i];
+    const std::string where = "depth pixel (" + std::to_string(i % size_t(w)) + ", " +
+                              std::to_string(i / size_t(w)) + "): ";
+    if (std::isnan(d)) return bad(where + "NaN");
+    if (std::isinf(d)) return bad(where + "infinite (" + fmt(d) + ")");
+    return bad(where + "negative (" + fmt(d) + " m)");
   }
   const Eigen::Matrix4f& m = frame.T_WC.matrix();
   for (int r = 0; r < 4; ++r)

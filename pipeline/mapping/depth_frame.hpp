@@ -2,6 +2,7 @@
 // One posed RGB-D frame, the input of background and object integration (paper section IV-A).
 
 #include <Eigen/Geometry>
+#include <cstddef>
 
 #include "common/result.hpp"
 #include "pipeline/types.hpp"
@@ -17,6 +18,11 @@ struct DepthFrame {
   Image<float> depth;  // camera.width x camera.height, metres, 0 = invalid
   Image<Rgb8> rgb;     // empty, or camera.width x camera.height
 };
+
+// The index of the first of the n depths that is NaN, infinite or negative, or n if all are
+// valid (finite and >= 0). A frame's depths are checked at every integration: the scan is
+// branch-free over blocks of them and looks for the position only in a block that fails.
+size_t first_bad_depth(const float* depth, size_t n);
 
 // Checks a frame before integration: camera intrinsics and range, image sizes, every depth pixel
 // finite and non-negative, the pose finite with an orthonormal, right-handed rotation. The

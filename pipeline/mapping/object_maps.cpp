@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "pipeline/mapping/depth_frame.hpp"
+
 namespace semexp::pipeline {
 
 Status validate_object_frame(const DepthFrame& frame, const Image<float>& background_depth) {
@@ -31,25 +33,21 @@ Status validate_object_frame(const DepthFrame& frame, const Image<float>& backgr
   if (!frame.T_WC.matrix().allFinite()) return bad("pose T_WC is not finite");
   if (!(R.transpose() * R).isApprox(Eigen::Matrix3f::Identity(), 1e-3f) || R.determinant() < 0)
     return bad("pose T_WC rotation is not orthonormal");
-  for (int y = 0; y < c.height; ++y) {
-    for (int x = 0; x < c.width; ++x) {
-      const float d = frame.depth.data[size_t(y) * size_t(c.width) + size_t(x)];
-      if (!std::isfinite(d) || d < 0)
-        return bad("depth at pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") is " +
-                   std::to_string(d) + " (must be finite and >= 0; 0 = invalid)");
-    }
-  }
+  if (const size_t i = first_bad_depth(frame.depth.data.data(), frame.depth.data.size());
+      i < frame.depth.data.size())
+    return bad("depth at pixel (" + std::to_string(i % size_t(c.width)) + ", " +
+               std::to_string(i / size_t(c.width)) + ") is " + std::to_string(frame.depth.data[i]) +
+               " (must be finite and >= 0; 0 = invalid)");
   if (!background_depth.empty()) {
     if (!size_ok(background_depth.width, background_depth.height, background_depth.data.size()))
       return bad("background depth is " + std::to_string(background_depth.width) + "x" +
                  std::to_string(background_depth.height) + ", the camera " +
                  std::to_string(c.width) + "x" + std::to_string(c.height));
-    for (size_t k = 0; k < background_depth.data.size(); ++k) {
-      const float d = background_depth.data[k];
-      if (!std::isfinite(d) || d < 0)
-        return bad("background depth at pixel (" + std::to_string(k % size_t(c.width)) + ", " +
-                   std::to_string(k / size_t(c.width)) + ") is not finite and >= 0");
-    }
+    if (const size_t k =
+            first_bad_depth(background_depth.data.data(), background_depth.data.size());
+        k < background_depth.data.size())
+      return bad("background depth at pixel (" + std::to_string(k % size_t(c.width)) + ", " +
+                 std::to_string(k / size_t(c.width)) + ") is not finite and >= 0");
   }
   return Status::ok();
 }

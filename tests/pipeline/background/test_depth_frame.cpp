@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <random>
+#include <vector>
 
 namespace semexp::pipeline {
 namespace {
@@ -24,6 +26,32 @@ TEST(DepthFrame, AcceptsAGoodFrameAndEmptyRgb) {
   EXPECT_TRUE(validate(f).is_ok());
   f.depth.at(3, 4) = 0.0f;  // invalid readings are allowed
   EXPECT_TRUE(validate(f).is_ok());
+}
+
+TEST(DepthFrame, FirstBadDepthFindsTheFirstInvalidValueAnywhere) {
+  const float bad[] = {std::numeric_limits<float>::quiet_NaN(),
+                       -std::numeric_limits<float>::quiet_NaN(),
+                       std::numeric_limits<float>::infinity(),
+                       -std::numeric_limits<float>::infinity(),
+                       -1e-30f,
+                       -3.0f};
+  std::mt19937 rng(3);
+  for (size_t n : {size_t(0), size_t(1), size_t(255), size_t(256), size_t(257), size_t(1000)}) {
+    std::vector<float> d(n);
+    for (size_t i = 0; i < n; ++i)
+      d[i] = i % 7 == 0 ? 0.0f : i % 11 == 0 ? -0.0f : float(rng() % 1000) * 0.01f;
+    EXPECT_EQ(first_bad_depth(d.data(), n), n) << n;  // 0, -0 and positive depths are valid
+    for (int trial = 0; n > 0 && trial < 50; ++trial) {
+      std::vector<float> e = d;
+      const size_t at = trial < 3 ? (trial == 0   ? 0
+                                     : trial == 1 ? n - 1
+                                                  : std::min(n - 1, size_t(256)))
+                                  : size_t(rng() % n);
+      e[at] = bad[size_t(trial) % 6];
+      if (at + 1 < n) e[at + 1 + rng() % (n - at - 1)] = bad[size_t(rng() % 6)];  // a later one
+      EXPECT_EQ(first_bad_depth(e.data(), n), at) << n << " " << at;
+    }
+  }
 }
 
 TEST(DepthFrame, NamesTheBadPixel) {
