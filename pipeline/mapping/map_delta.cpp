@@ -1,6 +1,7 @@
 #include "pipeline/mapping/map_delta.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cstring>
 #include <string>
@@ -8,6 +9,9 @@
 #include "common/varint.hpp"
 
 namespace semexp::pipeline {
+
+static_assert(std::endian::native == std::endian::little,
+              "DeltaWriter::finish reads eight values as little-endian words");
 
 namespace {
 constexpr uint8_t kMagic[4] = {'S', 'X', 'M', 'D'};
@@ -120,8 +124,28 @@ std::vector<uint8_t> DeltaWriter::finish() {
   }
   // The values as planes: byte b of every value, then byte b + 1.
   uint8_t* dst = p;
+  size_t done = 0;
+  if (value_size_ == 8) {
+    // Eight values at a time as an 8 x 8 byte matrix (row i: value i, byte j at bits 8 j),
+    // transposed in three rounds of swaps (bytes, then pairs, then quads): row j becomes byte j
+    // of the eight values, the next 8 bytes of plane j.
+    for (; done + 8 <= n; done += 8) {
+      uint64_t r[8];
+      std::memcpy(r, values_.data() + done * 8, 64);
+      auto swap = [&r](int i, int j, int shift, uint64_t mask) {
+        const uint64_t t = ((r[i] >> shift) ^ r[j]) & mask;
+        r[j] ^= t;
+        r[i] ^= t << shift;
+      };
+      for (int i = 0; i < 8; i += 2) swap(i, i + 1, 8, 0x00FF00FF00FF00FFull);
+      for (int i : {0, 1, 4, 5}) swap(i, i + 2, 16, 0x0000FFFF0000FFFFull);
+      for (int i = 0; i < 4; ++i) swap(i, i + 4, 32, 0x00000000FFFFFFFFull);
+      for (int b = 0; b < 8; ++b) std::memcpy(dst + size_t(b) * n + done, &r[b], 8);
+    }
+  }
   for (uint32_t b = 0; b < value_size_; ++b)
-    for (size_t i = 0; i < n; ++i) *dst++ = values_[i * value_size_ + b];
+    for (size_t i = done; i < n; ++i) dst[size_t(b) * n + i] = values_[i * value_size_ + b];
+  dst += size_t(value_size_) * n;
   out.resize(size_t(dst - out.data()));
   keys_.clear();
   values_used_ = 0;

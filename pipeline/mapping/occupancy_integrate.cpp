@@ -517,8 +517,10 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
       }
       return uni2[gi] == 1;
     };
-    auto mark_done = [&](unsigned sub) {
-      for_each_cell_voxel(sub, [&](int i) { done[size_t(i) >> 6] |= uint64_t(1) << (i & 63); });
+    // A cube's voxels as bits: rows of 2 or 4 bits in each of its z layers (one word each).
+    auto mark_cube = [&](int side, int x, int y, int z) {
+      const uint64_t row = side == 4 ? 0x0F0F0F0Full : 0x0303ull;
+      for (int k = 0; k < side; ++k) done[size_t(z + k)] |= row << (x + 8 * y);
     };
     // A touched 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
     uint64_t covered2 = 0;
@@ -536,13 +538,13 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
       }
       if (!u) continue;
       covered2 |= sub8;
-      mark_done(1 + c);
+      mark_cube(4, int(c & 1) * 4, int((c >> 1) & 1) * 4, int((c >> 2) & 1) * 4);
       cells.emplace_back(1 + c, x);
     }
     for (uint64_t m = touched2 & ~covered2; m; m &= m - 1) {
       const unsigned gi = unsigned(__builtin_ctzll(m));
       if (!uniform2(gi)) continue;
-      mark_done(16 + gi);
+      mark_cube(2, int(gi & 3) * 2, int((gi >> 2) & 3) * 2, int((gi >> 4) & 3) * 2);
       cells.emplace_back(16 + gi, v[cube_first(gi)]);
     }
     for (size_t word = 0; word < changed.size(); ++word) {
