@@ -297,7 +297,8 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
   const Block& kb = b;
   const uint32_t begin = uint32_t(entries.size());
   entries.push_back({0, b.coarse});
-  groups.push_back({block_morton(kb.key.x(), kb.key.y(), kb.key.z()), bi, begin, begin + 1});
+  groups.push_back(
+      {block_morton(kb.key.x(), kb.key.y(), kb.key.z()), bi, begin, begin + 1, kBlockVoxels});
   refresh_masks(bi);
 }
 
@@ -367,9 +368,9 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   // a block of mixed states stays as it is.
   const bool one_state =
       b.free == kMaskAll || b.unknown == kMaskAll || (mask_empty(b.free) && mask_empty(b.unknown));
+  const BlockMask* changed = masks ? &masks->changed : nullptr;
   if (!one_state) {
-    if (entries.size() > entry_begin)
-      groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
+    if (entries.size() > entry_begin) push_fine_group(morton, bi, entry_begin, changed);
     return;
   }
   const Voxel* v = fine(b);
@@ -394,12 +395,99 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
     entries.resize(entry_begin);
     if (was_fine || !(c == old)) {
       entries.push_back({0, c});
-      groups.push_back({morton, bi, entry_begin, entry_begin + 1});
+      groups.push_back({morton, bi, entry_begin, entry_begin + 1, kBlockVoxels});
     }
     refresh_masks(bi);
   } else if (entries.size() > entry_begin) {
-    groups.push_back({morton, bi, entry_begin, uint32_t(entries.size())});
+    push_fine_group(morton, bi, entry_begin, changed);
   }
+}
+
+void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin,
+                                         const BlockMask* changed_bits) {
+  const uint32_t end = uint32_t(entries.size());
+  // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
+  // whose voxels all hold the same new value, one entry each: free space converging next to a
+  // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
+  // changed voxel are examined. The cells replace the group's entries (never more of them).
+  BlockMask changed{}, done{};
+  if (changed_bits) {
+    changed = *changed_bits;
+  } else {
+    for (uint32_t i = begin; i < end; ++i) {
+      const unsigned vi = entries[i].sub - 512u;
+      changed[vi >> 6] |= uint64_t(1) << (vi & 63);
+    }
+  }
+  // Touched 2^3 cubes as bits; cube of voxel (x, y, z) is x / 2 + 4 (y / 2) + 16 (z / 2). A z
+  // layer's word holds rows of 8 bits, so a cube's pair of bits in x within its pair of rows.
+  uint64_t touched2 = 0;
+  for (unsigned z = 0; z < 8; ++z) {
+    const uint64_t w = changed[z];
+    for (unsigned y = 0; y < 8; y += 2) {
+      const unsigned rows = unsigned((w >> (8 * y)) | (w >> (8 * y + 8))) & 0xFFu;
+      for (unsigned x = 0; x < 4; ++x)
+        if (rows & (3u << (2 * x))) touched2 |= uint64_t(1) << (x + 4 * (y >> 1) + 16 * (z >> 1));
+    }
+  }
+  std::array<Voxel, kBlockVoxels>& olds = group_olds;
+  for (uint32_t i = begin; i < end; ++i) olds[entries[i].sub - 512u] = entries[i].old;
+  const Voxel* v = fine(blocks[bi]);
+  // The voxel index of corner (0, 0, 0) of 2^3 cube g (g = x + 4 y + 16 z in cubes).
+  auto cube_first = [](unsigned g) {
+    return voxel_index(int(g & 3) * 2, int((g >> 2) & 3) * 2, int((g >> 4) & 3) * 2);
+  };
+  // 2^3 cube uniformity (all 8 voxels equal), computed when first asked for.
+  std::array<int8_t, 64> uni2;
+  uni2.fill(-1);
+  auto uniform2 = [&](unsigned gi) {
+    if (uni2[gi] < 0) {
+      const int f = cube_first(gi);
+      const Voxel& x = v[f];
+      uni2[gi] = int8_t(x == v[f + 1] && x == v[f + 8] && x == v[f + 9] && x == v[f + 64] &&
+                        x == v[f + 65] && x == v[f + 72] && x == v[f + 73]);
+    }
+    return uni2[gi] == 1;
+  };
+  // A cube's voxels as bits: rows of 2 or 4 bits in each of its z layers (one word each).
+  auto mark_cube = [&](int side, int x, int y, int z) {
+    const uint64_t row = side == 4 ? 0x0F0F0F0Full : 0x0303ull;
+    for (int k = 0; k < side; ++k) done[size_t(z + k)] |= row << (x + 8 * y);
+  };
+  uint32_t out = begin;
+  // A touched 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
+  uint64_t covered2 = 0;
+  for (unsigned c = 0; c < 8; ++c) {
+    const unsigned g0 = (c & 1) * 2 + 4 * (((c >> 1) & 1) * 2) + 16 * (((c >> 2) & 1) * 2);
+    uint64_t sub8 = 0;
+    for (unsigned k = 0; k < 8; ++k)
+      sub8 |= uint64_t(1) << (g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2));
+    if (!(touched2 & sub8)) continue;
+    bool u = true;
+    const Voxel& x = v[cube_first(g0)];
+    for (unsigned k = 0; k < 8 && u; ++k) {
+      const unsigned gi = g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2);
+      u = uniform2(gi) && v[cube_first(gi)] == x;
+    }
+    if (!u) continue;
+    covered2 |= sub8;
+    mark_cube(4, int(c & 1) * 4, int((c >> 1) & 1) * 4, int((c >> 2) & 1) * 4);
+    entries[out++] = {uint16_t(1 + c), x, Voxel{}};
+  }
+  for (uint64_t m = touched2 & ~covered2; m; m &= m - 1) {
+    const unsigned gi = unsigned(__builtin_ctzll(m));
+    if (!uniform2(gi)) continue;
+    mark_cube(2, int(gi & 3) * 2, int((gi >> 2) & 3) * 2, int((gi >> 4) & 3) * 2);
+    entries[out++] = {uint16_t(16 + gi), v[cube_first(gi)], Voxel{}};
+  }
+  for (size_t word = 0; word < changed.size(); ++word) {
+    for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1) {
+      const unsigned i = unsigned(word * 64) + unsigned(__builtin_ctzll(m));
+      entries[out++] = {uint16_t(512 + i), v[i], olds[i]};
+    }
+  }
+  entries.resize(out);
+  groups.push_back({morton, bi, begin, out, end - begin});
 }
 
 void OccupancyMap::Impl::update_frontiers() {
@@ -474,90 +562,14 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
     serialise_relative(v, old, lc, rc, key, buf);
     w.add(key, buf);
   };
-  std::array<Voxel, kBlockVoxels> olds;
-  // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
-  // whose voxels all hold the same new value, one entry each: free space converging next to a
-  // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
-  // changed voxel are examined.
-  std::vector<std::pair<unsigned, Voxel>> cells;
-  // The voxel index of corner (0, 0, 0) of 2^3 cube g (g = x + 4 y + 16 z in cubes).
-  auto cube_first = [](unsigned g) {
-    return voxel_index(int(g & 3) * 2, int((g >> 2) & 3) * 2, int((g >> 4) & 3) * 2);
-  };
   for (const DeltaGroup& g : groups) {
-    const Block& b = blocks[g.block];
-    if (entries[g.begin].sub == 0) {
-      put(g.morton, 0, entries[g.begin].v);
-      out.voxels_changed += kBlockVoxels;
-      continue;
-    }
-    // Changed voxels and touched 2^3 cubes as bits; cube of voxel (x, y, z) is
-    // x / 2 + 4 (y / 2) + 16 (z / 2).
-    std::array<uint64_t, kBlockVoxels / 64> changed{}, done{};
-    uint64_t touched2 = 0;
+    out.voxels_changed += g.voxels;
     for (uint32_t i = g.begin; i < g.end; ++i) {
-      const unsigned vi = entries[i].sub - 512u;
-      changed[vi >> 6] |= uint64_t(1) << (vi & 63);
-      olds[vi] = entries[i].old;
-      touched2 |=
-          uint64_t(1) << (((vi & 7) >> 1) | (((vi >> 3) & 7) >> 1) << 2 | ((vi >> 6) >> 1) << 4);
-    }
-    out.voxels_changed += g.end - g.begin;
-    const Voxel* v = fine(b);
-    cells.clear();
-    // 2^3 cube uniformity (all 8 voxels equal), computed when first asked for.
-    std::array<int8_t, 64> uni2;
-    uni2.fill(-1);
-    auto uniform2 = [&](unsigned gi) {
-      if (uni2[gi] < 0) {
-        const int f = cube_first(gi);
-        const Voxel& x = v[f];
-        uni2[gi] = int8_t(x == v[f + 1] && x == v[f + 8] && x == v[f + 9] && x == v[f + 64] &&
-                          x == v[f + 65] && x == v[f + 72] && x == v[f + 73]);
-      }
-      return uni2[gi] == 1;
-    };
-    // A cube's voxels as bits: rows of 2 or 4 bits in each of its z layers (one word each).
-    auto mark_cube = [&](int side, int x, int y, int z) {
-      const uint64_t row = side == 4 ? 0x0F0F0F0Full : 0x0303ull;
-      for (int k = 0; k < side; ++k) done[size_t(z + k)] |= row << (x + 8 * y);
-    };
-    // A touched 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
-    uint64_t covered2 = 0;
-    for (unsigned c = 0; c < 8; ++c) {
-      const unsigned g0 = (c & 1) * 2 + 4 * (((c >> 1) & 1) * 2) + 16 * (((c >> 2) & 1) * 2);
-      uint64_t sub8 = 0;
-      for (unsigned k = 0; k < 8; ++k)
-        sub8 |= uint64_t(1) << (g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2));
-      if (!(touched2 & sub8)) continue;
-      bool u = true;
-      const Voxel& x = v[cube_first(g0)];
-      for (unsigned k = 0; k < 8 && u; ++k) {
-        const unsigned gi = g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2);
-        u = uniform2(gi) && v[cube_first(gi)] == x;
-      }
-      if (!u) continue;
-      covered2 |= sub8;
-      mark_cube(4, int(c & 1) * 4, int((c >> 1) & 1) * 4, int((c >> 2) & 1) * 4);
-      cells.emplace_back(1 + c, x);
-    }
-    for (uint64_t m = touched2 & ~covered2; m; m &= m - 1) {
-      const unsigned gi = unsigned(__builtin_ctzll(m));
-      if (!uniform2(gi)) continue;
-      mark_cube(2, int(gi & 3) * 2, int((gi >> 2) & 3) * 2, int((gi >> 4) & 3) * 2);
-      cells.emplace_back(16 + gi, v[cube_first(gi)]);
-    }
-    for (size_t word = 0; word < changed.size(); ++word) {
-      for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1) {
-        const unsigned i = unsigned(word * 64) + unsigned(__builtin_ctzll(m));
-        cells.emplace_back(512u + i, v[i]);
-      }
-    }
-    for (const auto& [sub, val] : cells) {
-      if (sub >= 512) {
-        put_relative(g.morton, sub, val, olds[sub - 512]);
+      const DeltaEntry& e = entries[i];
+      if (e.sub >= 512) {
+        put_relative(g.morton, e.sub, e.v, e.old);
       } else {
-        put(g.morton, sub, val);
+        put(g.morton, e.sub, e.v);
       }
     }
   }

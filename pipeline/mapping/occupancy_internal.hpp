@@ -162,10 +162,13 @@ struct DeltaEntry {
   Voxel v;
   Voxel old;  // the value before the update (voxel entries: the delta stores v relative to it)
 };
+// A block's cells in the next delta, entries[begin, end): its coarse value alone, or a fine
+// block's cells (cubes, then voxels, by increasing sub) covering its `voxels` changed voxels.
 struct DeltaGroup {
   uint64_t morton;
   uint32_t block;
   uint32_t begin, end;
+  uint32_t voxels;
 };
 
 // The fine voxels of refined blocks, 512 per slab, in segments of 512 slabs (2 MiB) that never
@@ -323,6 +326,7 @@ struct OccupancyMap::Impl {
   DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta
   std::vector<DeltaEntry> entries;
   std::vector<DeltaGroup> groups;
+  std::array<Voxel, occupancy_detail::kBlockVoxels> group_olds;  // push_fine_group's scratch
   std::vector<uint32_t> class_dirty;
 
   // --- lookups
@@ -384,6 +388,10 @@ struct OccupancyMap::Impl {
   void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin,
                         const MaskChange* masks = nullptr);
   void finish_coarse_edit(uint32_t bi, const Voxel& old);
+  // Adds the group of fine block bi's voxel entries entries[begin, end()), first grouped into
+  // its cells (write_delta), while the block's voxels are still in cache. `changed`: the
+  // entries' voxels as bits, if the caller has them.
+  void push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin, const BlockMask* changed);
   void refresh_masks(uint32_t bi);
   // refresh_masks after the edits entries[begin, end) of block bi's fine voxels, from the
   // block's current masks (those of its coarse value for a block just expanded) and the edited
