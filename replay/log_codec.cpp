@@ -198,15 +198,23 @@ Status ScheduleWriter::write_frame(uint64_t time_ns, const pipeline::FrameInput&
   return Status::ok();
 }
 
+semexp::MapDelta::Kind delta_kind(const pipeline::MapDeltaOutput& d) {
+  switch (d.kind) {
+    case pipeline::MapDeltaOutput::Kind::kBackground:
+      return semexp::MapDelta::KIND_BACKGROUND;
+    case pipeline::MapDeltaOutput::Kind::kObject:
+      return semexp::MapDelta::KIND_OBJECT;
+    default:
+      return semexp::MapDelta::KIND_HISTORY;
+  }
+}
+
 semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame_index,
                                uint64_t map_version, bool digest_only) {
   semexp::MapDelta m;
   m.set_frame_index(frame_index);
   m.set_map_version(map_version);
-  m.set_kind(d.kind == pipeline::MapDeltaOutput::Kind::kBackground
-                 ? semexp::MapDelta::KIND_BACKGROUND
-             : d.kind == pipeline::MapDeltaOutput::Kind::kObject ? semexp::MapDelta::KIND_OBJECT
-                                                                 : semexp::MapDelta::KIND_HISTORY);
+  m.set_kind(delta_kind(d));
   m.set_object_id(d.object_id);
   m.set_class_name(d.class_name);
   m.set_encoding_version(1);

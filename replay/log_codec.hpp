@@ -91,6 +91,8 @@ class ScheduleWriter {
 semexp::Plan plan_message(const pipeline::Plan& plan, uint64_t map_version);
 semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame_index,
                                uint64_t map_version, bool digest_only);
+// The kind delta_message gives d, without building the message.
+semexp::MapDelta::Kind delta_kind(const pipeline::MapDeltaOutput& d);
 
 // One pipeline call as read back from a log, with its inputs and the outputs the log holds.
 struct LoggedCall {

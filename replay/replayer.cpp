@@ -357,11 +357,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
           // Compare every logged delta with the replayed one of the same kind, in order.
           size_t j = 0;
           for (const auto& logged : call.deltas) {
-            while (j < o->deltas.size() &&
-                   delta_message(o->deltas[j], in.frame_index, o->map_version, false).kind() !=
-                       logged.kind()) {
-              ++j;
-            }
+            while (j < o->deltas.size() && delta_kind(o->deltas[j]) != logged.kind()) ++j;
             if (j == o->deltas.size()) {
               diverge(delta_topic(logged.kind()), "kind",
                       semexp::MapDelta::Kind_Name(logged.kind()), "(none)");

@@ -583,6 +583,30 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
 
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+// The per-pixel limits of integrate for the depths d[0, n), as near[i], reach[i] and the pairs
+// limits[2 i, 2 i + 1] = (near, far); returns the largest reach. One branch-free pass (a NaN
+// depth fails every comparison and so is invalid).
+float pixel_limits(const float* __restrict d, size_t n, float d_min, float d_max, float tau,
+                   float clear, float* __restrict near, float* __restrict reach,
+                   float* __restrict limits) {
+  float reach_max = 0.0f;
+  for (size_t i = 0; i < n; ++i) {
+    const float di = d[i];
+    const bool valid = di >= d_min && di <= d_max && di > 0.0f;
+    const float lo = valid ? std::max(di - tau, 0.0f) : clear;
+    const float hi = valid ? di + tau : -1.0f;
+    const float r = valid ? hi : clear;
+    near[i] = lo;
+    reach[i] = r;
+    limits[2 * i] = lo;
+    limits[2 * i + 1] = hi;
+    reach_max = std::max(reach_max, r);
+  }
+  return reach_max;
+}
+}  // namespace
+
 BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& centre_W,
                                                      float radius) {
   Impl& m = *impl_;
@@ -644,25 +668,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // valid readings: far < near marks "no hit"), beyond is unobserved. `reach` is the largest z
   // that is updated at all (the pyramid's max).
   std::vector<float>& near = m.near;
-  std::vector<float>& far = m.far;
   std::vector<float>& reach = m.reach;
   near.resize(size_t(W) * H);
-  far.resize(size_t(W) * H);
   reach.resize(size_t(W) * H);
-  float reach_max = 0.0f;
-  for (size_t i = 0; i < near.size(); ++i) {
-    const float d = frame.depth.data[i];
-    if (d >= cam.d_min && d <= cam.d_max && d > 0.0f) {
-      near[i] = std::max(d - tau, 0.0f);
-      far[i] = d + tau;
-      reach[i] = far[i];
-    } else {
-      near[i] = clear;
-      far[i] = -1.0f;
-      reach[i] = clear;
-    }
-    reach_max = std::max(reach_max, reach[i]);
-  }
+  m.limits.resize(2 * size_t(W) * H);  // near and far of each pixel, for the block kernels
+  const float reach_max = pixel_limits(frame.depth.data.data(), near.size(), cam.d_min, cam.d_max,
+                                       tau, clear, near.data(), reach.data(), m.limits.data());
   const Rgb8* rgb = frame.rgb.empty() ? nullptr : frame.rgb.data.data();
 
   ++m.version;
@@ -701,11 +712,6 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // Voxel-by-voxel update of one block (the surface band or a partly visible block).
   // Decides every voxel first, then applies: a block cut by the image border with no surface
   // hit is deferred (config.defer_border_blocks) without being allocated or refined.
-  m.limits.resize(2 * size_t(W) * H);
-  for (size_t i = 0; i < near.size(); ++i) {
-    m.limits[2 * i] = near[i];
-    m.limits[2 * i + 1] = far[i];
-  }
   BackgroundBlockProjection proj{};
   BackgroundBlockUpdate updated;
   static_assert(kBlockVoxels == kProjectedVoxels);

@@ -319,9 +319,9 @@ struct OccupancyMap::Impl {
   mutable bool frontier_cache_valid = true;
 
   // Per-update scratch, kept so that frames reuse its memory (fresh pages are costly).
-  std::vector<float> near, far, reach;  // per-pixel update limits (integrate)
-  std::vector<float> limits;            // near and far interleaved, for the block kernels
-  std::vector<uint32_t> rgb_words;      // the frame's colours as r | g << 8 | b << 16
+  std::vector<float> near, reach;   // per-pixel update limits (integrate)
+  std::vector<float> limits;        // near and far interleaved, for the block kernels
+  std::vector<uint32_t> rgb_words;  // the frame's colours as r | g << 8 | b << 16
   occupancy_detail::Pyramid pyramid;
   DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta
   std::vector<DeltaEntry> entries;
