@@ -205,6 +205,15 @@ class SlabPool {
 
 inline int voxel_index(int x, int y, int z) { return x + 8 * y + 64 * z; }
 
+// The bits of a z layer's mask word (bit x + 8 y) for the voxels with lo.x <= x <= hi.x and
+// lo.y <= y <= hi.y (block coordinates, 0 to 7, lo <= hi).
+inline uint64_t layer_window(const Eigen::Vector3i& lo, const Eigen::Vector3i& hi) {
+  const uint64_t row = (0xFFull >> (7 - hi.x() + lo.x())) << lo.x();
+  uint64_t window = 0;
+  for (int y = lo.y(); y <= hi.y(); ++y) window |= row << (8 * y);
+  return window;
+}
+
 // The voxels of delta cell `sub` (>= 1): calls f(voxel index). Returns false for a bad sub.
 template <typename F>
 bool for_each_cell_voxel(unsigned sub, F&& f) {

@@ -60,6 +60,22 @@ float segment_box_distance(const Eigen::Vector3f& a, const Eigen::Vector3f& b,
   return std::sqrt(best);
 }
 
+// Calls f(x, y, z) for the voxels of a fine block that are not free, within the voxel box
+// [lo, hi] (coordinates in the block, 0 to 7), in index order: z, then y, then x. The block's
+// free mask holds a bit per voxel (word z, bit x + 8 y), so free voxels cost nothing. Stops and
+// returns true when f does.
+template <typename F>
+bool any_non_free(const BlockMask& free, const Eigen::Vector3i& lo, const Eigen::Vector3i& hi,
+                  F&& f) {
+  const uint64_t rows = layer_window(lo, hi);
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (uint64_t m = ~free[size_t(z)] & rows; m; m &= m - 1) {
+      const int i = __builtin_ctzll(m);
+      if (f(i & 7, i >> 3, z)) return true;
+    }
+  return false;
+}
+
 float point_segment_distance(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
                              const Eigen::Vector3f& b) {
   const Eigen::Vector3f ab = b - a;
@@ -88,15 +104,12 @@ bool OccupancyMap::is_sphere_free(const Eigen::Vector3f& c, float radius) const 
         const Block& b = m.blocks[bi];
         if (b.all_free) continue;
         if (b.slab < 0) return false;  // coarse and not free: every voxel is the same
-        const Voxel* vox = m.fine(b);
         const Eigen::Vector3i lo = (v0 - bk * 8).cwiseMax(0), hi = (v1 - bk * 8).cwiseMin(7);
-        for (int z = lo.z(); z <= hi.z(); ++z)
-          for (int y = lo.y(); y <= hi.y(); ++y)
-            for (int x = lo.x(); x <= hi.x(); ++x) {
-              if (m.is_free(vox[voxel_index(x, y, z)])) continue;
+        if (any_non_free(b.free, lo, hi, [&](int x, int y, int z) {
               const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
-              if (box_distance2(c, vlo, vlo + Eigen::Vector3f::Constant(res)) <= r2) return false;
-            }
+              return box_distance2(c, vlo, vlo + Eigen::Vector3f::Constant(res)) <= r2;
+            }))
+          return false;
       }
   return true;
 }
@@ -124,21 +137,18 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
         if (segment_box_distance(a, b, blo, blo + Eigen::Vector3f::Constant(m.block_size)) > radius)
           continue;
         if (!blk || blk->slab < 0) return false;
-        const Voxel* vox = m.fine(*blk);
         // Only voxels inside the segment's box grown by the radius can be that close.
         const Eigen::Vector3i vlo_i = (v0 - bk * 8).cwiseMax(0), vhi_i = (v1 - bk * 8).cwiseMin(7);
-        for (int z = vlo_i.z(); z <= vhi_i.z(); ++z)
-          for (int y = vlo_i.y(); y <= vhi_i.y(); ++y)
-            for (int x = vlo_i.x(); x <= vhi_i.x(); ++x) {
-              if (m.is_free(vox[voxel_index(x, y, z)])) continue;
+        if (any_non_free(blk->free, vlo_i, vhi_i, [&](int x, int y, int z) {
               const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
               const Eigen::Vector3f vc = vlo + Eigen::Vector3f::Constant(0.5f * res);
               const float dc = point_segment_distance(vc, a, b);
-              if (dc > radius + voxel_half_diag) continue;
-              if (dc <= radius) return false;
-              if (segment_box_distance(a, b, vlo, vlo + Eigen::Vector3f::Constant(res)) <= radius)
-                return false;
-            }
+              if (dc > radius + voxel_half_diag) return false;
+              if (dc <= radius) return true;
+              return segment_box_distance(a, b, vlo, vlo + Eigen::Vector3f::Constant(res)) <=
+                     radius;
+            }))
+          return false;
       }
   return true;
 }
@@ -266,9 +276,7 @@ double OccupancyMap::explored_volume(const Eigen::AlignedBox3f& bounds) const {
     if (!b.any_observed) continue;
     const Eigen::Vector3i lo = (k0 - b.key * 8).cwiseMax(0), hi = (k1 - b.key * 8).cwiseMin(7);
     if ((lo.array() > hi.array()).any()) continue;
-    const uint64_t row = ((uint64_t(1) << (hi.x() - lo.x() + 1)) - 1) << lo.x();
-    uint64_t window = 0;
-    for (int y = lo.y(); y <= hi.y(); ++y) window |= row << (8 * y);
+    const uint64_t window = layer_window(lo, hi);
     for (int z = lo.z(); z <= hi.z(); ++z)
       count += uint64_t(std::popcount(~b.unknown[size_t(z)] & window));
   }
