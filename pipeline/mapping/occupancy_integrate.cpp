@@ -739,7 +739,18 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     return block_grid(p0_C, step_x, step_y, step_z, cam);
   };
   const float near_camera2 = 4.0f * m.block_size * m.block_size;
-  auto fine_block = [&](const Eigen::Vector3i& bk) {
+  constexpr float kMissMargin = 1e-3f;  // m
+  // `misses_only`: the caller found every voxel of the block in front of every surface it can
+  // project onto, so the block gets no hit.
+  auto fine_block = [&](const Eigen::Vector3i& bk, bool misses_only) {
+    // Then a coarse block held clamped free keeps every value when misses keep no range (see
+    // below): it is left as it is without projecting its voxels.
+    if (misses_only && !m.config.free_space_distance) {
+      const uint32_t bi = m.find_block(bk);
+      if (bi != BlockHash::kNone && m.blocks[bi].slab < 0 && m.blocks[bi].coarse.lo == m.min_q &&
+          m.is_free(m.blocks[bi].coarse))
+        return;
+    }
     const Eigen::Vector3f p0_W = (bk.cast<float>() * 8.0f + Eigen::Vector3f::Constant(0.5f)) * res;
     const Eigen::Vector3f p0_C = R_CW * p0_W + t_CW;
     // Only a block reaching beyond the bounds tests its voxels against them: every voxel centre
@@ -928,7 +939,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         for (int c = 0; c < 8; ++c)
           self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
       } else {
-        fine_block(b0);
+        fine_block(b0, false);
       }
       return;
     }
@@ -958,7 +969,17 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       for (int c = 0; c < 8; ++c)
         self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
     } else {
-      fine_block(b0);
+      // Misses only when the block lies in front of the nearest surface over its pixels grown
+      // by one (a voxel's own pixel may round past the corners' rectangle), with a margin for
+      // the kernel's own rounding of its voxels' depths.
+      bool misses_only = zmax < qlo;
+      if (misses_only) {
+        float lo1, hi1;
+        pyr.query(std::max(0, px0 - 1), std::min(W - 1, px1 + 1), std::max(0, py0 - 1),
+                  std::min(H - 1, py1 + 1), lo1, hi1);
+        misses_only = zmax + kMissMargin < lo1;
+      }
+      fine_block(b0, misses_only);
     }
   };
 
