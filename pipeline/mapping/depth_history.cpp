@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "common/varint.hpp"
+#include "pipeline/mapping/depth_frame.hpp"
 #include "pipeline/mapping/object_delta.hpp"
 
 namespace semexp::pipeline {
@@ -121,12 +122,12 @@ namespace {
 // atan2 in plain single-precision arithmetic (no libm call, the same on every machine): the
 // arctangent of min / max in [0, 1] by the odd polynomial of Abramowitz and Stegun 4.4.49
 // (error 2e-8 rad in exact arithmetic, about 1e-7 in single precision), then the octant. The
-// bins it feeds are 0.086 rad (rows) and 0.17 rad (columns) wide by default.
-float atan2_poly(float y, float x) {
+// bins it feeds are 0.086 rad (rows) and 0.17 rad (columns) wide by default. Branch-free (the
+// octant by selects), so that a loop over many directions vectorises; 0 at the origin.
+inline float atan2_poly(float y, float x) {
   const float pi = std::numbers::pi_v<float>;
   const float ax = std::abs(x), ay = std::abs(y);
   const float hi = std::max(ax, ay), lo = std::min(ax, ay);
-  if (hi == 0.0f) return 0.0f;
   const float z = lo / hi, z2 = z * z;
   float a = -0.0040540580f;
   a = a * z2 + 0.0218612288f;
@@ -137,17 +138,31 @@ float atan2_poly(float y, float x) {
   a = a * z2 - 0.3332985605f;
   a = a * z2 + 0.9999993329f;
   a *= z;
-  if (ay > ax) a = 0.5f * pi - a;
-  if (x < 0.0f) a = pi - a;
-  return y < 0.0f ? -a : a;
+  a = ay > ax ? 0.5f * pi - a : a;
+  a = x < 0.0f ? pi - a : a;
+  a = y < 0.0f ? -a : a;
+  return hi == 0.0f ? 0.0f : a;
+}
+
+// Yaw and pitch of the directions (x[i], y[i], z[i]), i < n.
+void yaw_pitch(const float* __restrict x, const float* __restrict y, const float* __restrict z,
+               size_t n, float* __restrict yaw, float* __restrict pitch) {
+  for (size_t i = 0; i < n; ++i) {
+    yaw[i] = atan2_poly(y[i], x[i]);
+    pitch[i] = atan2_poly(z[i], std::sqrt(x[i] * x[i] + y[i] * y[i]));
+  }
 }
 
 }  // namespace
 
 std::optional<std::pair<int, int>> DepthHistory::pixel_of(const Eigen::Vector3f& d) const {
+  float yaw, pitch;
+  yaw_pitch(&d.x(), &d.y(), &d.z(), 1, &yaw, &pitch);
+  return pixel_of_angles(yaw, pitch);
+}
+
+std::optional<std::pair<int, int>> DepthHistory::pixel_of_angles(float yaw, float pitch) const {
   const float pi = std::numbers::pi_v<float>;
-  const float yaw = atan2_poly(d.y(), d.x());
-  const float pitch = atan2_poly(d.z(), std::sqrt(d.x() * d.x() + d.y() * d.y()));
   const float half = 0.5f * config_.vertical_fov;
   if (!(pitch >= -half && pitch <= half)) return std::nullopt;
   int col = int(std::floor((yaw + pi) / (2 * pi) * float(config_.width)));
@@ -187,25 +202,38 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
   const int stride = config_.pixel_stride;
   // Whether a looked-at pixel is invalid: without one, no direction gets marked and the pixels'
   // directions need not be computed.
+  if (const size_t i = first_bad_depth(frame.depth.data.data(), frame.depth.data.size());
+      i < frame.depth.data.size())
+    return error(ErrorCode::kBadInput,
+                 "depth history: depth at pixel (" + std::to_string(i % size_t(cam.width)) + ", " +
+                     std::to_string(i / size_t(cam.width)) + ") is not finite and >= 0");
+  // Whether a looked-at pixel is invalid: without one, no direction gets marked and the pixels'
+  // directions need not be computed.
   bool any_invalid = false;
-  for (int y = 0; y < cam.height; ++y) {
-    for (int x = 0; x < cam.width; ++x) {
-      const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
-      if (!std::isfinite(d) || d < 0)
-        return error(ErrorCode::kBadInput, "depth history: depth at pixel (" + std::to_string(x) +
-                                               ", " + std::to_string(y) +
-                                               ") is not finite and >= 0");
-      any_invalid = any_invalid || (d == 0.0f && x % stride == 0 && y % stride == 0);
-    }
-  }
+  for (int y = 0; y < cam.height && !any_invalid; y += stride)
+    for (int x = 0; x < cam.width; x += stride)
+      any_invalid =
+          any_invalid || frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)] == 0.0f;
   std::vector<float> ray_x;  // ray_C's x per looked-at column
   for (int x = 0; x < cam.width; x += stride) ray_x.push_back((float(x) - cam.cx) / cam.fx);
+  // A row of looked-at pixels at a time: directions, then their angles in one loop.
+  const size_t cols = ray_x.size();
+  std::vector<float> dirs(3 * cols), angles(2 * cols);
+  float *dx = dirs.data(), *dy = dx + cols, *dz = dy + cols;
+  float *yaw = angles.data(), *pitch = yaw + cols;
   for (int y = 0; any_invalid && y < cam.height; y += stride) {
     const float ray_y = (float(y) - cam.cy) / cam.fy;
-    for (size_t i = 0; i < ray_x.size(); ++i) {
+    for (size_t i = 0; i < cols; ++i) {
+      const Eigen::Vector3f d = R * Eigen::Vector3f(ray_x[i], ray_y, 1.0f);
+      dx[i] = d.x();
+      dy[i] = d.y();
+      dz[i] = d.z();
+    }
+    yaw_pitch(dx, dy, dz, cols, yaw, pitch);
+    for (size_t i = 0; i < cols; ++i) {
       const int x = int(i) * stride;
       const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
-      const auto px = pixel_of(R * Eigen::Vector3f(ray_x[i], ray_y, 1.0f));
+      const auto px = pixel_of_angles(yaw[i], pitch[i]);
       if (!px) continue;
       const size_t k = size_t(px->second) * size_t(config_.width) + size_t(px->first);
       ++total[k];

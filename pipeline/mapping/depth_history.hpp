@@ -79,6 +79,8 @@ class DepthHistory {
 
   // The pixel of a world direction, or nothing outside the vertical field.
   std::optional<std::pair<int, int>> pixel_of(const Eigen::Vector3f& dir_W) const;
+  // The same for a direction's yaw (atan2(y, x)) and pitch (above the horizontal), in rad.
+  std::optional<std::pair<int, int>> pixel_of_angles(float yaw, float pitch) const;
   // The unit direction through the centre of pixel (col, row).
   Eigen::Vector3f direction_of(int col, int row) const;
 
