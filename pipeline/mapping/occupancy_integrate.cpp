@@ -337,12 +337,7 @@ void OccupancyMap::Impl::apply_mask_change(uint32_t bi, const MaskChange& c) {
   const bool any = b.any_observed || c.any_observed;
   int16_t max_lo =
       std::max(b.any_observed ? b.max_lo : std::numeric_limits<int16_t>::min(), c.max_lo);
-  if (c.max_fell) {
-    const Voxel* v = fine(b);
-    max_lo = std::numeric_limits<int16_t>::min();
-    for (int i = 0; i < kBlockVoxels; ++i)
-      if (v[i].observed()) max_lo = std::max(max_lo, v[i].lo);
-  }
+  if (c.max_fell) max_lo = max_observed_lo(fine(b), kBlockVoxels);
   if (!b.summary_stale) {
     b.summary_stale = true;
     summary_dirty.push_back(bi);

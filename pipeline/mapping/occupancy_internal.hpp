@@ -4,8 +4,10 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -44,6 +46,26 @@ struct Voxel {
   }
 };
 static_assert(sizeof(Voxel) == 8);
+
+// The largest log-odds over the observed of n voxels, or INT16_MIN when none is: branch-free over
+// the two 32-bit halves of each voxel (lo in the low 16 bits of the first, the observed bit the
+// sign of the second), so that it vectorises.
+inline int16_t max_observed_lo(const Voxel* voxels, size_t n) {
+  static_assert(offsetof(Voxel, lo) == 0 && offsetof(Voxel, meta) == 7 && kObservedBit == 0x80);
+  static_assert(std::endian::native == std::endian::little);
+  const auto* p = reinterpret_cast<const unsigned char*>(voxels);
+  int32_t m = std::numeric_limits<int16_t>::min();
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t w0, w1;
+    std::memcpy(&w0, p + 8 * i, 4);
+    std::memcpy(&w1, p + 8 * i + 4, 4);
+    const int32_t lo = int32_t(w0 << 16) >> 16;
+    const int32_t observed = int32_t(w1) >> 31;  // all ones or zero
+    const int32_t v = (lo & observed) | (int32_t(std::numeric_limits<int16_t>::min()) & ~observed);
+    m = m > v ? m : v;
+  }
+  return int16_t(m);
+}
 
 inline float dist_metres(uint16_t d) {
   return d == kNoDist ? std::numeric_limits<float>::infinity() : float(d) * 0.01f;
