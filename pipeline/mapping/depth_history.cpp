@@ -162,16 +162,28 @@ std::optional<std::pair<int, int>> DepthHistory::pixel_of(const Eigen::Vector3f&
 }
 
 std::optional<std::pair<int, int>> DepthHistory::pixel_of_angles(float yaw, float pitch) const {
+  int32_t k;
+  pixels_of_angles(&yaw, &pitch, 1, &k);
+  if (k < 0) return std::nullopt;
+  return std::make_pair(int(k % config_.width), int(k / config_.width));
+}
+
+void DepthHistory::pixels_of_angles(const float* __restrict yaw, const float* __restrict pitch,
+                                    size_t n, int32_t* __restrict k) const {
   const float pi = std::numbers::pi_v<float>;
   const float half = 0.5f * config_.vertical_fov;
-  if (!(pitch >= -half && pitch <= half)) return std::nullopt;
-  int col = int(std::floor((yaw + pi) / (2 * pi) * float(config_.width)));
-  // yaw = pi wraps to column 0 (yaw is in [-pi, pi], so one step either way is enough).
-  if (col >= config_.width) col -= config_.width;
-  if (col < 0) col += config_.width;
-  int row = int(std::floor((half - pitch) / config_.vertical_fov * float(config_.height)));
-  row = std::clamp(row, 0, config_.height - 1);
-  return std::make_pair(col, row);
+  const int w = config_.width, h = config_.height;
+  for (size_t i = 0; i < n; ++i) {
+    const bool inside = pitch[i] >= -half && pitch[i] <= half;
+    // Both quotients are >= 0 (yaw is in [-pi, pi], the pitch inside the field), so truncation
+    // is the floor.
+    int col = int((yaw[i] + pi) / (2 * pi) * float(w));
+    // yaw = pi wraps to column 0 (yaw is in [-pi, pi], so one step is enough).
+    col = col >= w ? col - w : col;
+    int row = int((half - pitch[i]) / config_.vertical_fov * float(h));
+    row = row > h - 1 ? h - 1 : row;
+    k[i] = inside ? row * w + col : -1;
+  }
 }
 
 Eigen::Vector3f DepthHistory::direction_of(int col, int row) const {
@@ -221,6 +233,7 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
   std::vector<float> dirs(3 * cols), angles(2 * cols);
   float *dx = dirs.data(), *dy = dx + cols, *dz = dy + cols;
   float *yaw = angles.data(), *pitch = yaw + cols;
+  std::vector<int32_t> bins(cols);  // history pixel index of each, or -1
   for (int y = 0; any_invalid && y < cam.height; y += stride) {
     const float ray_y = (float(y) - cam.cy) / cam.fy;
     for (size_t i = 0; i < cols; ++i) {
@@ -230,14 +243,13 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
       dz[i] = d.z();
     }
     yaw_pitch(dx, dy, dz, cols, yaw, pitch);
+    pixels_of_angles(yaw, pitch, cols, bins.data());
     for (size_t i = 0; i < cols; ++i) {
+      if (bins[i] < 0) continue;
       const int x = int(i) * stride;
       const float d = frame.depth.data[size_t(y) * size_t(cam.width) + size_t(x)];
-      const auto px = pixel_of_angles(yaw[i], pitch[i]);
-      if (!px) continue;
-      const size_t k = size_t(px->second) * size_t(config_.width) + size_t(px->first);
-      ++total[k];
-      if (d == 0.0f) ++invalid[k];
+      ++total[size_t(bins[i])];
+      if (d == 0.0f) ++invalid[size_t(bins[i])];
     }
   }
   DepthHistoryDelta delta;

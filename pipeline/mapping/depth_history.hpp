@@ -81,6 +81,8 @@ class DepthHistory {
   std::optional<std::pair<int, int>> pixel_of(const Eigen::Vector3f& dir_W) const;
   // The same for a direction's yaw (atan2(y, x)) and pitch (above the horizontal), in rad.
   std::optional<std::pair<int, int>> pixel_of_angles(float yaw, float pitch) const;
+  // The same for n directions as history pixel indices (row * width + col), -1 outside.
+  void pixels_of_angles(const float* yaw, const float* pitch, size_t n, int32_t* k) const;
   // The unit direction through the centre of pixel (col, row).
   Eigen::Vector3f direction_of(int col, int row) const;
 
