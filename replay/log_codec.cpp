@@ -210,7 +210,7 @@ semexp::MapDelta::Kind delta_kind(const pipeline::MapDeltaOutput& d) {
 }
 
 semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame_index,
-                               uint64_t map_version, bool digest_only) {
+                               uint64_t map_version, bool digest_only, bool with_payload) {
   semexp::MapDelta m;
   m.set_frame_index(frame_index);
   m.set_map_version(map_version);
@@ -218,7 +218,7 @@ semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame
   m.set_object_id(d.object_id);
   m.set_class_name(d.class_name);
   m.set_encoding_version(1);
-  if (!digest_only) m.set_payload(d.payload.data(), d.payload.size());
+  if (!digest_only && with_payload) m.set_payload(d.payload.data(), d.payload.size());
   m.set_digest(d.digest);
   m.set_entry_count(d.entries);
   m.set_voxels_changed(d.voxels_changed);

@@ -89,8 +89,10 @@ class ScheduleWriter {
 
 // The logged messages are turned back into pipeline values by these.
 semexp::Plan plan_message(const pipeline::Plan& plan, uint64_t map_version);
+// `with_payload` false leaves the payload out even when digest_only is false (the caller
+// compares it itself).
 semexp::MapDelta delta_message(const pipeline::MapDeltaOutput& d, uint64_t frame_index,
-                               uint64_t map_version, bool digest_only);
+                               uint64_t map_version, bool digest_only, bool with_payload = true);
 // The kind delta_message gives d, without building the message.
 semexp::MapDelta::Kind delta_kind(const pipeline::MapDeltaOutput& d);
 

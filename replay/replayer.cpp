@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <sstream>
 
 #include "log/topics.hpp"
@@ -356,17 +357,35 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         if (options.verify) {
           // Compare every logged delta with the replayed one of the same kind, in order.
           size_t j = 0;
-          for (const auto& logged : call.deltas) {
+          for (auto& logged : call.deltas) {
             while (j < o->deltas.size() && delta_kind(o->deltas[j]) != logged.kind()) ++j;
             if (j == o->deltas.size()) {
               diverge(delta_topic(logged.kind()), "kind",
                       semexp::MapDelta::Kind_Name(logged.kind()), "(none)");
               return false;
             }
-            const auto replayed =
-                delta_message(o->deltas[j], in.frame_index, o->map_version, logged.digest_only());
+            // Every field but the payload by the message comparison, the payload (hundreds of
+            // kilobytes) bytewise in place; the whole messages again only to report a
+            // difference.
+            const pipeline::MapDeltaOutput& r = o->deltas[j];
+            std::string payload;
+            logged.mutable_payload()->swap(payload);
+            const bool same_payload =
+                logged.digest_only() ||  // neither message holds one
+                (payload.size() == r.payload.size() &&
+                 (payload.empty() ||
+                  std::memcmp(payload.data(), r.payload.data(), payload.size()) == 0));
             Divergence d;
-            if (differ(logged, replayed, d)) {
+            bool differs = differ(
+                logged,
+                delta_message(r, in.frame_index, o->map_version, logged.digest_only(), false), d);
+            logged.mutable_payload()->swap(payload);
+            if (!differs && !same_payload) {
+              differs =
+                  differ(logged,
+                         delta_message(r, in.frame_index, o->map_version, logged.digest_only()), d);
+            }
+            if (differs) {
               diverge(delta_topic(logged.kind()), d.field, d.logged, d.replayed);
               return false;
             }

@@ -20,6 +20,7 @@
 #include "recorder/sim_flight.hpp"
 #include "recorder/tum_import.hpp"
 #include "replay/replayer.hpp"
+#include "semexp/map_delta.pb.h"
 #include "semexp/pipeline_event.pb.h"
 #include "semexp/planner.pb.h"
 
@@ -145,7 +146,7 @@ void copy_log(const fs::path& in, const fs::path& out,
   ASSERT_TRUE((*w)->close().is_ok());
 }
 
-TEST(RecordReplay, OneChangedDepthPixelFailsVerificationAtThatFrame) {
+TEST(RecordReplay, ChangedDepthPixelOrPayloadByteFailsVerificationThere) {
   // One pixel of the sixth frame (or the first after it whose centre reading lies in 1..9 m)
   // is set to the depth of a voxel centre 0.5 m in front of the centre reading, chosen so that
   // the centre projects onto that pixel: the background map takes it as a hit where it held
@@ -223,6 +224,32 @@ TEST(RecordReplay, OneChangedDepthPixelFailsVerificationAtThatFrame) {
   EXPECT_TRUE(bad->divergence->topic == log::kTopicBackgroundDelta ||
               bad->divergence->topic == log::kTopicHistoryDelta)
       << bad->divergence->describe();
+
+  // One byte of a logged background delta's payload changed, every other field as logged (its
+  // digest too): found at that delta, by the bytewise comparison, and located to the byte.
+  int deltas_seen = 0;
+  uint64_t payload_time = 0;
+  size_t payload_at = 0;
+  copy_log(dir / "a.mcap", dir / "c.mcap", [&](const mcap::MessageView& v, std::string& bytes) {
+    if (v.channel->topic != log::kTopicBackgroundDelta || payload_time || deltas_seen++ < 5) return;
+    semexp::MapDelta m;
+    ASSERT_TRUE(m.ParseFromString(bytes));
+    if (m.digest_only() || m.payload().size() < 16) return;
+    std::string payload = m.payload();
+    payload_at = payload.size() - 3;
+    payload[payload_at] = char(payload[payload_at] ^ 0x10);
+    m.set_payload(payload);
+    bytes = m.SerializeAsString();
+    payload_time = v.log_time;
+  });
+  ASSERT_GT(payload_time, 0u);
+  auto bad_payload = replay::replay_log((dir / "c.mcap").string(), ro);
+  ASSERT_TRUE(bad_payload.is_ok()) << bad_payload.status().message();
+  ASSERT_TRUE(bad_payload->divergence);
+  EXPECT_EQ(bad_payload->divergence->time_ns, payload_time) << bad_payload->divergence->describe();
+  EXPECT_EQ(bad_payload->divergence->topic, log::kTopicBackgroundDelta);
+  EXPECT_EQ(bad_payload->divergence->field, "payload[" + std::to_string(payload_at) + "]")
+      << bad_payload->divergence->describe();
   fs::remove_all(dir);
 }
 
