@@ -489,8 +489,6 @@ void OccupancyMap::Impl::update_frontiers() {
   ++stamp;
   std::vector<uint32_t> todo;
   todo.reserve(class_dirty.size() * 3);
-  static const int kOff[6][3] = {{-1, 0, 0}, {1, 0, 0},  {0, -1, 0},
-                                 {0, 1, 0},  {0, 0, -1}, {0, 0, 1}};
   auto add = [&](uint32_t bi) {
     if (blocks[bi].stamp == stamp) return;
     blocks[bi].stamp = stamp;
@@ -498,10 +496,8 @@ void OccupancyMap::Impl::update_frontiers() {
   };
   for (uint32_t bi : class_dirty) {
     add(bi);
-    for (const auto& o : kOff) {
-      const uint32_t n = find_block(blocks[bi].key + Eigen::Vector3i(o[0], o[1], o[2]));
+    for (uint32_t n : blocks[bi].neighbour)
       if (n != BlockHash::kNone) add(n);
-    }
   }
   class_dirty.clear();
   for (uint32_t bi : todo) {
@@ -510,7 +506,7 @@ void OccupancyMap::Impl::update_frontiers() {
     if (!mask_empty(b.free)) {
       std::array<const BlockMask*, 6> nb;
       for (int f = 0; f < 6; ++f) {
-        const uint32_t n = find_block(b.key + Eigen::Vector3i(kOff[f][0], kOff[f][1], kOff[f][2]));
+        const uint32_t n = b.neighbour[size_t(f)];
         nb[f] = n == BlockHash::kNone ? &kMaskAll : &blocks[n].unknown;
       }
       fr = frontier_mask(b.free, b.unknown, nb);

@@ -106,6 +106,16 @@ inline bool block_in_range(const Eigen::Vector3i& b) {
   return (b.array() > -kBlockCoordOffset + 1).all() && (b.array() < kBlockCoordOffset - 1).all();
 }
 
+constexpr uint32_t kNoBlock = 0xffffffffu;  // BlockHash::kNone
+
+// The offset to the block across face f (BlockFace order: -x, +x, -y, +y, -z, +z); face f ^ 1 is
+// the opposite one.
+inline Eigen::Vector3i face_offset(int f) {
+  Eigen::Vector3i o = Eigen::Vector3i::Zero();
+  o[f >> 1] = (f & 1) ? 1 : -1;
+  return o;
+}
+
 struct Block {
   Eigen::Vector3i key;                // block coordinates: voxel key >> 3
   int32_t slab = -1;                  // fine voxels at pool[slab * 512], or -1 when coarse
@@ -116,6 +126,9 @@ struct Block {
   uint32_t stamp = 0;                 // scratch: last pass that visited the block
   mutable bool summary_stale = true;  // the SurfaceSummary needs recomputing
   BlockMask free = kMaskNone, unknown = kMaskAll, frontier = kMaskNone;
+  // The index of the block across each face (BlockFace order), or kNoBlock: kept by
+  // get_or_create, which is the only way blocks are made (they are never removed).
+  std::array<uint32_t, 6> neighbour = {kNoBlock, kNoBlock, kNoBlock, kNoBlock, kNoBlock, kNoBlock};
 };
 
 // Per-block data for the planner's queries (OccupancyMap::observed_bounds, occupied_beyond),
@@ -174,6 +187,7 @@ class BlockHash {
   int shift_ = 0;
   size_t size_ = 0;
 };
+static_assert(BlockHash::kNone == kNoBlock);
 
 // One changed cell recorded during an update. `sub` (the low 10 bits of a delta key) names the
 // cell of the block: 0 the coarse block, 1 + c one of the 8 cubes of 4^3 voxels, 16 + g one of
@@ -376,6 +390,12 @@ struct OccupancyMap::Impl {
     blocks.emplace_back();
     blocks.back().key = b;
     hash.insert(m, i);
+    for (int f = 0; f < 6; ++f) {
+      const uint32_t n = find_block(b + occupancy_detail::face_offset(f));
+      if (n == BlockHash::kNone) continue;
+      blocks[i].neighbour[size_t(f)] = n;
+      blocks[n].neighbour[size_t(f ^ 1)] = i;
+    }
     return i;
   }
   Voxel* fine(const Block& b) { return pool.at(b.slab); }
