@@ -156,12 +156,9 @@ void yaw_pitch(const float* __restrict x, const float* __restrict y, const float
 }  // namespace
 
 std::optional<std::pair<int, int>> DepthHistory::pixel_of(const Eigen::Vector3f& d) const {
+  if (!d.allFinite() || d.isZero(0.0f)) return std::nullopt;
   float yaw, pitch;
   yaw_pitch(&d.x(), &d.y(), &d.z(), 1, &yaw, &pitch);
-  return pixel_of_angles(yaw, pitch);
-}
-
-std::optional<std::pair<int, int>> DepthHistory::pixel_of_angles(float yaw, float pitch) const {
   int32_t k;
   pixels_of_angles(&yaw, &pitch, 1, &k);
   if (k < 0) return std::nullopt;
@@ -212,8 +209,6 @@ Result<DepthHistoryDelta> DepthHistory::integrate(const DepthFrame& frame) {
   const int n = config_.width * config_.height;
   std::vector<uint32_t> total(size_t(n), 0), invalid(size_t(n), 0);
   const int stride = config_.pixel_stride;
-  // Whether a looked-at pixel is invalid: without one, no direction gets marked and the pixels'
-  // directions need not be computed.
   if (const size_t i = first_bad_depth(frame.depth.data.data(), frame.depth.data.size());
       i < frame.depth.data.size())
     return error(ErrorCode::kBadInput,

@@ -77,16 +77,17 @@ class DepthHistory {
   // FNV-1a 64 over all cells and images in order: a full-state digest.
   uint64_t digest() const;
 
-  // The pixel of a world direction, or nothing outside the vertical field.
+  // The pixel of a world direction, or nothing outside the vertical field (or for a zero or
+  // non-finite direction).
   std::optional<std::pair<int, int>> pixel_of(const Eigen::Vector3f& dir_W) const;
-  // The same for a direction's yaw (atan2(y, x)) and pitch (above the horizontal), in rad.
-  std::optional<std::pair<int, int>> pixel_of_angles(float yaw, float pitch) const;
-  // The same for n directions as history pixel indices (row * width + col), -1 outside.
-  void pixels_of_angles(const float* yaw, const float* pitch, size_t n, int32_t* k) const;
   // The unit direction through the centre of pixel (col, row).
   Eigen::Vector3f direction_of(int col, int row) const;
 
  private:
+  // pixel_of for n directions given by their yaw in [-pi, pi] and pitch (as atan2 gives them),
+  // as history pixel indices (row * width + col), -1 outside the vertical field.
+  void pixels_of_angles(const float* yaw, const float* pitch, size_t n, int32_t* k) const;
+
   using Key = std::tuple<int, int, int>;
   DepthHistoryConfig config_;
   Status config_status_;

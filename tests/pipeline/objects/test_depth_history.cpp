@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <set>
@@ -64,6 +65,10 @@ TEST(DepthHistory, PixelDirectionConventionRoundTrips) {
   EXPECT_EQ(h.pixel_of({1, 0, 0.42f})->second, 0);
   EXPECT_EQ(h.pixel_of({1, 0, -0.42f})->second, 9);
   EXPECT_FALSE(h.pixel_of({0, 0, 1}));
+  // No direction at all: no pixel.
+  EXPECT_FALSE(h.pixel_of({0, 0, 0}));
+  EXPECT_FALSE(h.pixel_of({std::nanf(""), 0, 0}));
+  EXPECT_FALSE(h.pixel_of({1, std::numeric_limits<float>::infinity(), 0}));
 }
 
 TEST(DepthHistory, PixelOfAgreesWithLibmAwayFromBinEdges) {
