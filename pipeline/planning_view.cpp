@@ -42,7 +42,11 @@ class RemovableEntropy {
 
 class PipelinePlanningMap final : public PlanningMap {
  public:
-  explicit PipelinePlanningMap(const Pipeline& p) : p_(p), bg_(p.background()) {
+  explicit PipelinePlanningMap(const Pipeline& p)
+      : p_(p),
+        bg_(p.background()),
+        entropy_(bg_.tabulate_log_odds(
+            RemovableEntropy(bg_.config().log_odds_min, bg_.config().log_odds_max))) {
     // The observed bounds (where candidates may lie), kept per block by the map.
     bounds_ = bg_.observed_bounds();
     if (bounds_.isEmpty()) bounds_ = Eigen::AlignedBox3f(Eigen::Vector3f::Zero());
@@ -67,26 +71,22 @@ class PipelinePlanningMap final : public PlanningMap {
 
   BackgroundRay cast_background(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
                                 float d_min, float d_max) const override {
-    BackgroundRay ray;
     const float inv_r = 1.0f / bg_.config().resolution;
-    const RemovableEntropy entropy(bg_.config().log_odds_min, bg_.config().log_odds_max);
     // Entropy counts only inside the map's bounds: the map never updates a voxel outside them,
     // so no view can gain anything there (the sky above a house without a ceiling).
     float t_lo = d_min, t_hi = d_max;
     if (!bg_.config().bounds.isEmpty() &&
         !clip_ray(bg_.config().bounds, origin_W, dir_W.normalized(), &t_lo, &t_hi))
       t_hi = -1.0f;
-    bg_.march(origin_W, dir_W, d_max, [&](const OccupancyMap::RaySegment& s) {
-      if (s.state == Occupancy::kOccupied) {
-        ray.hit = true;
-        ray.hit_distance = std::max(s.t_enter, 0.0f);
-        ray.hit_min_observed_distance = s.min_distance;
-        return false;
-      }
-      const float a = std::max(s.t_enter, t_lo), b = std::min(s.t_exit, t_hi);
-      if (b > a) ray.entropy_sum += entropy(s.log_odds) * (b - a) * inv_r;
-      return true;
-    });
+    const OccupancyMap::WeightedRay w =
+        bg_.march_weighted(origin_W, dir_W, d_max, t_lo, t_hi, inv_r, entropy_);
+    BackgroundRay ray;
+    ray.entropy_sum = w.sum;
+    if (w.hit) {
+      ray.hit = true;
+      ray.hit_distance = w.hit_distance;
+      ray.hit_min_observed_distance = w.hit_min_distance;
+    }
     return ray;
   }
 
@@ -148,6 +148,8 @@ class PipelinePlanningMap final : public PlanningMap {
  private:
   const Pipeline& p_;
   const OccupancyMap& bg_;
+  // RemovableEntropy at every log-odds the map stores (OccupancyMap::tabulate_log_odds).
+  std::vector<float> entropy_;
   Eigen::AlignedBox3f bounds_;
 };
 

@@ -185,6 +185,24 @@ class OccupancyMap {
   void march(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float max_dist,
              const std::function<bool(const RaySegment&)>& visit) const;
 
+  // A function of a cell's log-odds at every value a cell can hold (stored log-odds are
+  // quantised and clamped to [log_odds_min, log_odds_max]), each computed from the same float a
+  // RaySegment carries: march_weighted's table.
+  std::vector<float> tabulate_log_odds(const std::function<float(float)>& f) const;
+  // The march the planner's entropy gain makes, without a call per cell: over the cells march()
+  // visits before the first occupied one, in its order, the sum of weight(log-odds) * (length
+  // of the cell's segment inside [t_lo, t_hi]) * per_metre, with the weights from
+  // tabulate_log_odds; and that occupied cell's max(t_enter, 0) and minimum observed distance.
+  struct WeightedRay {
+    bool hit = false;
+    float hit_distance = 0.0f;
+    float hit_min_distance = std::numeric_limits<float>::infinity();
+    float sum = 0.0f;
+  };
+  WeightedRay march_weighted(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
+                             float max_dist, float t_lo, float t_hi, float per_metre,
+                             std::span<const float> table) const;
+
   // Planar depth of the first occupied cell along each pixel's ray (up to camera.d_max), 0 where
   // there is none.
   Image<float> render_depth(const PinholeCamera& camera, const Eigen::Isometry3f& T_WC) const;

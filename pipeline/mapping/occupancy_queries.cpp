@@ -198,7 +198,8 @@ bool dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t
 }  // namespace
 
 // kOccupiedOnly: a fine block without an occupied voxel (its summary's max log-odds) is one
-// segment, for callers that only look for the first occupied cell (render_depth).
+// segment, for callers that only look for the first occupied cell (render_depth). visit(segment,
+// stored log-odds of its cell) returns false to stop.
 template <bool kOccupiedOnly = false, typename F>
 static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
                        const Eigen::Vector3f& d, float max_dist, F&& visit) {
@@ -208,15 +209,17 @@ static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
   dda(o, d, m.block_size, 0.0f, max_dist, -big, big,
       [&](const Eigen::Vector3i& bk, float te, float tx) {
         const uint32_t bi = m.find_block(bk);
-        if (bi == BlockHash::kNone) return visit(Seg{te, tx, 0.0f, Occupancy::kUnknown, kInf, 3});
+        if (bi == BlockHash::kNone)
+          return visit(Seg{te, tx, 0.0f, Occupancy::kUnknown, kInf, 3}, int16_t(0));
         const Block& b = m.blocks[bi];
         if (b.slab < 0)
           return visit(Seg{te, tx, float(b.coarse.lo) * kLogOddsScale, m.state(b.coarse),
-                           dist_metres(b.coarse.dist), 3});
+                           dist_metres(b.coarse.dist), 3},
+                       b.coarse.lo);
         if constexpr (kOccupiedOnly) {
           if (!(float(b.max_lo) > m.occ_thr_q))
-            return visit(
-                Seg{te, tx, float(b.max_lo) * kLogOddsScale, Occupancy::kUnknown, kInf, 3});
+            return visit(Seg{te, tx, float(b.max_lo) * kLogOddsScale, Occupancy::kUnknown, kInf, 3},
+                         b.max_lo);
         }
         const Voxel* vox = m.fine(b);
         const Eigen::Vector3i vlo = bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
@@ -224,18 +227,60 @@ static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
             o, d, m.res, te, tx, vlo, vhi, [&](const Eigen::Vector3i& vk, float a, float bb) {
               const Voxel& v = vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
               return visit(
-                  Seg{a, bb, float(v.lo) * kLogOddsScale, m.state(v), dist_metres(v.dist), 0});
+                  Seg{a, bb, float(v.lo) * kLogOddsScale, m.state(v), dist_metres(v.dist), 0},
+                  v.lo);
             });
       });
+}
+
+// The checks march() and march_weighted() share: false when nothing is to be marched.
+static bool marchable(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W, float max_dist,
+                      float* norm) {
+  *norm = dir_W.norm();
+  return *norm > 0.0f && origin_W.allFinite() && std::isfinite(max_dist) && max_dist > 0.0f;
 }
 
 void OccupancyMap::march(const Eigen::Vector3f& origin_W, const Eigen::Vector3f& dir_W,
                          float max_dist,
                          const std::function<bool(const RaySegment&)>& visit) const {
-  const float n = dir_W.norm();
-  if (!(n > 0.0f) || !origin_W.allFinite() || !std::isfinite(max_dist) || !(max_dist > 0.0f))
-    return;
-  march_impl(*impl_, origin_W, dir_W / n, max_dist, visit);
+  float n;
+  if (!marchable(origin_W, dir_W, max_dist, &n)) return;
+  march_impl(*impl_, origin_W, dir_W / n, max_dist,
+             [&](const RaySegment& s, int16_t) { return visit(s); });
+}
+
+std::vector<float> OccupancyMap::tabulate_log_odds(const std::function<float(float)>& f) const {
+  const Impl& m = *impl_;
+  std::vector<float> table;
+  table.reserve(size_t(int(m.max_q) - int(m.min_q) + 1));
+  for (int q = m.min_q; q <= m.max_q; ++q) table.push_back(f(float(int16_t(q)) * kLogOddsScale));
+  return table;
+}
+
+OccupancyMap::WeightedRay OccupancyMap::march_weighted(const Eigen::Vector3f& origin_W,
+                                                       const Eigen::Vector3f& dir_W, float max_dist,
+                                                       float t_lo, float t_hi, float per_metre,
+                                                       std::span<const float> table) const {
+  const Impl& m = *impl_;
+  assert(table.size() == size_t(int(m.max_q) - int(m.min_q) + 1));
+  WeightedRay ray;
+  float n;
+  if (!marchable(origin_W, dir_W, max_dist, &n)) return ray;
+  // Every stored log-odds lies in [min_q, max_q]: clamping (integrate) and decoding
+  // (deserialise) keep it there, and an unobserved cell holds 0, which is inside.
+  const float* w = table.data() - m.min_q;
+  march_impl(m, origin_W, dir_W / n, max_dist, [&](const RaySegment& s, int16_t lo) {
+    if (s.state == Occupancy::kOccupied) {
+      ray.hit = true;
+      ray.hit_distance = std::max(s.t_enter, 0.0f);
+      ray.hit_min_distance = s.min_distance;
+      return false;
+    }
+    const float a = std::max(s.t_enter, t_lo), b = std::min(s.t_exit, t_hi);
+    if (b > a) ray.sum += w[lo] * (b - a) * per_metre;
+    return true;
+  });
+  return ray;
 }
 
 Image<float> OccupancyMap::render_depth(const PinholeCamera& cam,
@@ -249,7 +294,7 @@ Image<float> OccupancyMap::render_depth(const PinholeCamera& cam,
       const float n = ray.norm();
       const Eigen::Vector3f d = R * ray / n;
       float hit = 0.0f;
-      march_impl<true>(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s) {
+      march_impl<true>(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s, int16_t) {
         if (s.state == Occupancy::kOccupied) {
           hit = s.t_enter / n;
           return false;

@@ -531,6 +531,54 @@ TEST(OccupancyMap, MarchVisitsContiguousCellsMatchingPointQueries) {
   EXPECT_GT(fine, 100);
 }
 
+TEST(OccupancyMap, WeightedMarchIsTheMarchSumBitForBit) {
+  const Room room = cluttered_room(21);
+  OccupancyMapConfig cfg;
+  OccupancyMap map(cfg);
+  for (const auto& T : random_poses(3, 5))
+    ASSERT_TRUE(map.integrate(testing::render(room, PinholeCamera{}, T)).is_ok());
+  // A weight that differs at every stored value, so a wrong table entry changes the sum.
+  const auto weight = [](float l) { return 0.5f + 0.25f * std::sin(7.0f * l) + 0.001f * l; };
+  const std::vector<float> table = map.tabulate_log_odds(weight);
+  ASSERT_EQ(table.size(), size_t(std::lround((cfg.log_odds_max - cfg.log_odds_min) * 1000)) + 1);
+  testing::Rng rng{17};
+  int hits = 0;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3f o(rng.uniform(-0.5f, 0.5f), rng.uniform(-0.5f, 0.5f),
+                            rng.uniform(0.8f, 1.5f));
+    // Not normalised: both normalise the same way.
+    const Eigen::Vector3f d(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
+    const float t_lo = rng.uniform(0.0f, 0.5f), t_hi = i % 7 == 0 ? -1.0f : rng.uniform(1.0f, 5.0f);
+    const float per_metre = 25.0f;
+    OccupancyMap::WeightedRay want;
+    map.march(o, d, 4.0f, [&](const OccupancyMap::RaySegment& s) {
+      if (s.state == Occupancy::kOccupied) {
+        want.hit = true;
+        want.hit_distance = std::max(s.t_enter, 0.0f);
+        want.hit_min_distance = s.min_distance;
+        return false;
+      }
+      const float a = std::max(s.t_enter, t_lo), b = std::min(s.t_exit, t_hi);
+      if (b > a) want.sum += weight(s.log_odds) * (b - a) * per_metre;
+      return true;
+    });
+    const OccupancyMap::WeightedRay got =
+        map.march_weighted(o, d, 4.0f, t_lo, t_hi, per_metre, table);
+    ASSERT_EQ(got.hit, want.hit) << i;
+    EXPECT_EQ(got.sum, want.sum) << i;
+    EXPECT_EQ(got.hit_distance, want.hit_distance) << i;
+    EXPECT_EQ(got.hit_min_distance, want.hit_min_distance) << i;
+    hits += got.hit;
+  }
+  EXPECT_GT(hits, 30);
+  EXPECT_LT(hits, 300);
+  // Degenerate rays march nothing.
+  const auto none = map.march_weighted({0, 0, 1}, Eigen::Vector3f::Zero(), 4.0f, 0, 4, 1, table);
+  EXPECT_FALSE(none.hit);
+  EXPECT_EQ(none.sum, 0.0f);
+  EXPECT_EQ(map.march_weighted({0, 0, 1}, {1, 0, 0}, std::nanf(""), 0, 4, 1, table).sum, 0.0f);
+}
+
 TEST(OccupancyMap, RenderDepthSeesTheWalls) {
   const Room room = analytic_room();
   OccupancyMap map{OccupancyMapConfig{}};
