@@ -154,6 +154,12 @@ class BlockHash {
       i = (i + 1) & mask_;
     }
   }
+  // Starts loading the slot where find(key) begins, for a find soon after.
+  void prefetch(uint64_t key) const {
+    const size_t i = slot(key);
+    __builtin_prefetch(&keys_[i]);
+    __builtin_prefetch(&vals_[i]);
+  }
   void insert(uint64_t key, uint32_t value) {
     if ((size_ + 1) * 2 > keys_.size()) rehash(keys_.size() * 2);
     size_t i = slot(key);

@@ -269,17 +269,77 @@ OccupancyMap::WeightedRay OccupancyMap::march_weighted(const Eigen::Vector3f& or
   // Every stored log-odds lies in [min_q, max_q]: clamping (integrate) and decoding
   // (deserialise) keep it there, and an unobserved cell holds 0, which is inside.
   const float* w = table.data() - m.min_q;
-  march_impl(m, origin_W, dir_W / n, max_dist, [&](const RaySegment& s, int16_t lo) {
-    if (s.state == Occupancy::kOccupied) {
-      ray.hit = true;
-      ray.hit_distance = std::max(s.t_enter, 0.0f);
-      ray.hit_min_distance = s.min_distance;
-      return false;
+  const Eigen::Vector3f d = dir_W / n;
+  // The cells of march_impl in its order, in stages so that their memory loads overlap instead
+  // of one cache miss after another: the ray's blocks (their hash slots prefetched), then their
+  // records (prefetched), then, a few blocks at a time, their cells (voxels prefetched) and the
+  // sum over them up to the first occupied one. The cell boundaries are march_impl's, computed
+  // by the same calls; the blocks past the hit are stepped over for nothing.
+  struct BlockStep {
+    Eigen::Vector3i bk;
+    float te, tx;
+    uint64_t morton;
+    uint32_t bi;
+  };
+  struct Cell {
+    float a, b;
+    const Voxel* v;
+  };
+  static thread_local std::vector<BlockStep> steps;
+  static thread_local std::vector<Cell> cells;
+  static const Voxel kUnobserved{};
+  steps.clear();
+  const Eigen::Vector3i big = Eigen::Vector3i::Constant(kBlockCoordOffset - 2);
+  dda(origin_W, d, m.block_size, 0.0f, max_dist, -big, big,
+      [&](const Eigen::Vector3i& bk, float te, float tx) {
+        uint64_t morton = 0;
+        if (block_in_range(bk)) {
+          morton = block_morton(bk.x(), bk.y(), bk.z());
+          m.hash.prefetch(morton);
+        }
+        steps.push_back({bk, te, tx, morton, BlockHash::kNone});
+        return true;
+      });
+  for (BlockStep& s : steps) {
+    if (!block_in_range(s.bk)) continue;
+    s.bi = m.hash.find(s.morton);
+    if (s.bi != BlockHash::kNone) __builtin_prefetch(&m.blocks[s.bi]);
+  }
+  constexpr size_t kCellsAhead = 48;
+  for (size_t next = 0; next < steps.size();) {
+    cells.clear();
+    for (; next < steps.size() && cells.size() < kCellsAhead; ++next) {
+      const BlockStep& s = steps[next];
+      if (s.bi == BlockHash::kNone) {
+        cells.push_back({s.te, s.tx, &kUnobserved});
+        continue;
+      }
+      const Block& b = m.blocks[s.bi];
+      if (b.slab < 0) {
+        cells.push_back({s.te, s.tx, &b.coarse});
+        continue;
+      }
+      const Voxel* vox = m.fine(b);
+      const Eigen::Vector3i vlo = s.bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
+      dda(origin_W, d, m.res, s.te, s.tx, vlo, vhi,
+          [&](const Eigen::Vector3i& vk, float a, float bb) {
+            const Voxel* v = &vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
+            __builtin_prefetch(v);
+            cells.push_back({a, bb, v});
+            return true;
+          });
     }
-    const float a = std::max(s.t_enter, t_lo), b = std::min(s.t_exit, t_hi);
-    if (b > a) ray.sum += w[lo] * (b - a) * per_metre;
-    return true;
-  });
+    for (const Cell& c : cells) {
+      if (m.state(*c.v) == Occupancy::kOccupied) {
+        ray.hit = true;
+        ray.hit_distance = std::max(c.a, 0.0f);
+        ray.hit_min_distance = dist_metres(c.v->dist);
+        return ray;
+      }
+      const float a = std::max(c.a, t_lo), b = std::min(c.b, t_hi);
+      if (b > a) ray.sum += w[c.v->lo] * (b - a) * per_metre;
+    }
+  }
   return ray;
 }
 
