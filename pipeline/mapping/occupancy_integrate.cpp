@@ -734,10 +734,14 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   // `misses_only`: the caller found every voxel of the block in front of every surface it can
   // project onto, so the block gets no hit.
   auto fine_block = [&](const Eigen::Vector3i& bk, bool misses_only) {
+    // The block's record is loaded while its voxels are projected (visit prefetched its hash
+    // slot); no block is made before it is used below.
+    const uint32_t found = m.find_block(bk);
+    if (found != BlockHash::kNone) __builtin_prefetch(&m.blocks[found]);
     // Then a coarse block held clamped free keeps every value when misses keep no range (see
     // below): it is left as it is without projecting its voxels.
     if (misses_only && !m.config.free_space_distance) {
-      const uint32_t bi = m.find_block(bk);
+      const uint32_t bi = found;
       if (bi != BlockHash::kNone && m.blocks[bi].slab < 0 && m.blocks[bi].coarse.lo == m.min_q &&
           m.is_free(m.blocks[bi].coarse))
         return;
@@ -787,7 +791,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
       // would come back to one coarse value: the same value when no range falls, else the
       // smallest range (with the colour of its voxels when all 512 fell to that same range).
       // That value is made here directly.
-      const uint32_t bi = m.find_block(bk);
+      const uint32_t bi = found;
       if (bi != BlockHash::kNone && m.blocks[bi].slab < 0 && m.blocks[bi].coarse.lo == m.min_q &&
           m.is_free(m.blocks[bi].coarse)) {
         Block& b = m.blocks[bi];
@@ -811,7 +815,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         return;
       }
     }
-    const uint32_t bi = m.get_or_create(bk);
+    const uint32_t bi = found != BlockHash::kNone ? found : m.get_or_create(bk);
     Block& b = m.blocks[bi];
     const bool was_fine = b.slab >= 0;
     const Voxel old = b.coarse;
@@ -957,6 +961,12 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     }
     if (s > 1) {
       const int h = s / 2;
+      if (h == 1) {  // the children are blocks: their hash slots load while the first is done
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3i bk = b0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+          if (block_in_range(bk)) m.hash.prefetch(block_morton(bk.x(), bk.y(), bk.z()));
+        }
+      }
       for (int c = 0; c < 8; ++c)
         self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
     } else {
