@@ -518,10 +518,12 @@ Status ScheduleReader::read(uint64_t until_ns,
                    std::string(log::kTopicSegmentation),
                    std::string(log::kTopicTf),
                    std::string(log::kTopicPipelineEvents),
-                   std::string(log::kTopicBackgroundDelta),
-                   std::string(log::kTopicObjectsDelta),
-                   std::string(log::kTopicHistoryDelta),
                    std::string(log::kTopicPlan)};
+  if (with_deltas_) {
+    for (std::string_view t :
+         {log::kTopicBackgroundDelta, log::kTopicObjectsDelta, log::kTopicHistoryDelta})
+      filter.topics.emplace_back(t);
+  }
   Status s = r.read(filter, [&](const mcap::MessageView& view) -> bool {
     if (have_group && view.log_time != group.time_ns) {
       if (!flush(false)) return false;

@@ -109,13 +109,17 @@ struct LoggedCall {
 // for integrate calls. Errors name the log, the topic and the log time.
 class ScheduleReader {
  public:
-  explicit ScheduleReader(const log::LogReader& reader) : r_(reader) {}
+  // with_deltas false: the logged map deltas (hundreds of kilobytes a frame, needed only to
+  // compare with) are not read, and every call's `deltas` is empty.
+  explicit ScheduleReader(const log::LogReader& reader, bool with_deltas = true)
+      : r_(reader), with_deltas_(with_deltas) {}
   // Calls `on_call` for every call in sequence order; stops when it returns false or at a
   // call whose time is beyond until_ns.
   Status read(uint64_t until_ns, const std::function<bool(LoggedCall&)>& on_call) const;
 
  private:
   const log::LogReader& r_;
+  bool with_deltas_;
 };
 
 }  // namespace semexp::replay

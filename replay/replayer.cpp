@@ -256,7 +256,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
   ReplayResult result;
   Status failure;
   const auto wall0 = std::chrono::steady_clock::now();
-  ScheduleReader schedule(*reader);
+  ScheduleReader schedule(*reader, /*with_deltas=*/options.verify);
   size_t next_pause = 0;
   auto pause_until = [&](uint64_t t_ns, bool inclusive) {
     while (
