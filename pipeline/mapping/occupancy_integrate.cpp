@@ -374,14 +374,28 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   bool same = true, all_free = true;
   uint16_t dmin = kNoDist;
   int16_t lmax = min_q;
-  for (int i = 0; i < kBlockVoxels && (same || all_free); ++i) {
-    same = same && v[i] == v[0];
-    all_free = all_free && is_free(v[i]);
-    dmin = std::min(dmin, v[i].dist);
-    lmax = std::max(lmax, v[i].lo);
-  }
   // Free-space ranges are per voxel: such blocks collapse only when clamped.
-  all_free = all_free && (lmax == min_q || (!config.free_space_distance && lmax <= coarsen_max_q));
+  auto free_collapses = [&] {
+    return lmax == min_q || (!config.free_space_distance && lmax <= coarsen_max_q);
+  };
+  if (b.free == kMaskAll) {
+    // Every voxel free, so observed: the largest log-odds is the block's (its masks and summary
+    // are up to date), and the scan stops at the first difference unless the block collapses.
+    lmax = std::max(lmax, b.max_lo);
+    all_free = free_collapses();
+    for (int i = 0; i < kBlockVoxels && (same || all_free); ++i) {
+      same = same && v[i] == v[0];
+      dmin = std::min(dmin, v[i].dist);
+    }
+  } else {
+    for (int i = 0; i < kBlockVoxels && (same || all_free); ++i) {
+      same = same && v[i] == v[0];
+      all_free = all_free && is_free(v[i]);
+      dmin = std::min(dmin, v[i].dist);
+      lmax = std::max(lmax, v[i].lo);
+    }
+    all_free = all_free && free_collapses();
+  }
   if (same || all_free) {
     Voxel c = v[0];
     if (!same) c = Voxel{lmax, dmin, Rgb8{}, kObservedBit};
