@@ -109,7 +109,9 @@ void project_background_block(const BackgroundBlockQuery& q, BackgroundBlockProj
 // and 4-7), `free` and `unknown` their new state (free: log-odds < free_threshold; unknown:
 // neither free nor > occupied_threshold; thresholds in stored units), and `fell` those whose old
 // log-odds was block_max_lo and fell. max_lo is the largest new log-odds among them
-// (INT16_MIN if none).
+// (INT16_MIN if none). When every group of LANES voxels holds an updated voxel, the kernel has
+// read the whole block: block_max_known is set and block_max is the largest log-odds over the
+// block's observed voxels after the update (what a rescan would find once a maximum fell).
 struct BackgroundBlockUpdateQuery {
   const BackgroundBlockProjection* projection;
   std::array<uint64_t, kProjectedVoxels / 64> update;
@@ -123,6 +125,8 @@ struct BackgroundBlockUpdateQuery {
 struct BackgroundBlockUpdate {
   std::array<uint64_t, kProjectedVoxels / 64> changed, free, unknown, fell;
   int16_t max_lo;
+  bool block_max_known;
+  int16_t block_max;
   alignas(64) std::array<uint32_t, kProjectedVoxels> old0, old1;
 };
 void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,

@@ -418,13 +418,18 @@ void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
   const BackgroundBlockUpdateQuery q = query;  // a copy: the stores to `base` cannot change it
   const BackgroundBlockProjection& proj = *q.projection;
   I max_lo = I{} + int32_t(INT16_MIN);
+  I block_max = I{} + int32_t(INT16_MIN);  // over the observed voxels of the groups read
+  bool every_group = true;
   const int cap = q.colour_max_weight;
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
     const uint64_t update = q.update[size_t(word)], hit_bits = proj.hit[size_t(word)];
     uint64_t changed = 0, is_free = 0, is_unknown = 0, fell = 0;
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
       const uint64_t upd = (update >> (i & 63)) & ((uint64_t(1) << LANES) - 1);
-      if (upd == 0) continue;
+      if (upd == 0) {
+        every_group = false;
+        continue;
+      }
       const BackgroundWords old = background_words(base, i);
       const I hit = lanes_of(hit_bits >> (i & 63));
       const I lo = (old.w0 << 16) >> 16, dist = (old.w0 >> 16) & 0xFFFF;
@@ -457,6 +462,13 @@ void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
         new_w1 = col ? rgb | ((new_weight | 0x80) << 24) : new_w1;
       }
       const I new_w0 = (new_lo & 0xFFFF) | (new_dist << 16);
+      {
+        // Updated voxels hold new_lo and are observed; the others keep their value.
+        const I updl = lanes_of(upd);
+        const I value = updl ? new_lo : lo;
+        const I observed = updl | (meta >= 0x80);
+        block_max = (observed & (value > block_max)) ? value : block_max;
+      }
       const uint64_t ch = bits((new_w0 != old.w0) | (new_w1 != old.w1)) & upd;
       if (ch == 0) continue;
       const I chl = lanes_of(ch);
@@ -476,9 +488,14 @@ void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
     out.unknown[size_t(word)] = is_unknown;
     out.fell[size_t(word)] = fell;
   }
-  int32_t m = INT16_MIN;
-  for (int l = 0; l < LANES; ++l) m = std::max(m, int32_t(max_lo[l]));
+  int32_t m = INT16_MIN, bm = INT16_MIN;
+  for (int l = 0; l < LANES; ++l) {
+    m = std::max(m, int32_t(max_lo[l]));
+    bm = std::max(bm, int32_t(block_max[l]));
+  }
   out.max_lo = int16_t(m);
+  out.block_max_known = every_group;
+  out.block_max = int16_t(bm);
 }
 
 void splat(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids, int width) {

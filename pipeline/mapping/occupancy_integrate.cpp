@@ -337,7 +337,7 @@ void OccupancyMap::Impl::apply_mask_change(uint32_t bi, const MaskChange& c) {
   const bool any = b.any_observed || c.any_observed;
   int16_t max_lo =
       std::max(b.any_observed ? b.max_lo : std::numeric_limits<int16_t>::min(), c.max_lo);
-  if (c.max_fell) max_lo = max_observed_lo(fine(b), kBlockVoxels);
+  if (c.max_fell) max_lo = c.block_max_known ? c.block_max : max_observed_lo(fine(b), kBlockVoxels);
   if (!b.summary_stale) {
     b.summary_stale = true;
     summary_dirty.push_back(bi);
@@ -860,6 +860,8 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     } else {
       masks.any_observed = true;  // every updated voxel is observed
       masks.max_lo = updated.max_lo;
+      masks.block_max_known = updated.block_max_known;
+      masks.block_max = updated.block_max;
     }
     m.finish_fine_edit(bi, was_fine, old, begin, &masks);
   };

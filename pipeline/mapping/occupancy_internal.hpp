@@ -439,6 +439,10 @@ struct OccupancyMap::Impl {
     bool any_observed = false;
     int16_t max_lo = std::numeric_limits<int16_t>::min();
     bool max_fell = false;
+    // The block update read every voxel: block_max is the block's new largest observed
+    // log-odds, and no rescan is needed when the maximum fell.
+    bool block_max_known = false;
+    int16_t block_max = std::numeric_limits<int16_t>::min();
   };
   // `masks`: the edited voxels' states as the block update computed them (else from the
   // entries).

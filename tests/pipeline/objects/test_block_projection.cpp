@@ -301,7 +301,7 @@ TEST(BlockProjection, EveryBackgroundUpdateBuildMatchesThePlainReference) {
   std::mt19937 rng(17);
   const int pixels = 97;
   std::vector<uint32_t> rgb(pixels);
-  size_t changed_total = 0, coloured = 0, fell_total = 0;
+  size_t changed_total = 0, coloured = 0, fell_total = 0, whole_blocks = 0;
   for (int trial = 0; trial < 400; ++trial) {
     for (auto& c : rgb) c = rng() & 0xffffff;
     BackgroundBlockProjection proj{};
@@ -313,8 +313,10 @@ TEST(BlockProjection, EveryBackgroundUpdateBuildMatchesThePlainReference) {
     q.projection = &proj;
     for (int w = 0; w < 8; ++w) {
       const uint64_t a = uint64_t(rng()) << 32 | rng(), b = uint64_t(rng()) << 32 | rng();
-      // Whole words empty or full as well as mixed ones.
-      q.update[size_t(w)] = w == trial % 8 ? 0 : w == (trial + 3) % 8 ? ~uint64_t(0) : a | b;
+      // Whole words empty or full as well as mixed ones; every seventh trial has no empty word,
+      // so that the kernel often reads the whole block (block_max).
+      const bool empty = w == trial % 8 && trial % 7 != 6;
+      q.update[size_t(w)] = empty ? 0 : w == (trial + 3) % 8 ? ~uint64_t(0) : a | b;
       proj.hit[size_t(w)] =
           (trial % 5 == 0 ? 0 : a & ~b & (uint64_t(rng()) << 32 | rng())) & q.update[size_t(w)];
       proj.miss[size_t(w)] = q.update[size_t(w)] & ~proj.hit[size_t(w)];
@@ -383,8 +385,24 @@ TEST(BlockProjection, EveryBackgroundUpdateBuildMatchesThePlainReference) {
         max_lo = std::max(max_lo, int32_t(e.lo));
       }
       ASSERT_EQ(out.max_lo, max_lo) << lanes << " lanes, trial " << trial;
+      // The whole block read: every group of `lanes` voxels has an updated one.
+      bool every_group = true;
+      for (int g = 0; g < 512; g += lanes) {
+        const uint64_t group = (q.update[size_t(g) / 64] >> (g % 64)) &
+                               (lanes == 64 ? ~uint64_t(0) : (uint64_t(1) << lanes) - 1);
+        every_group = every_group && group != 0;
+      }
+      ASSERT_EQ(out.block_max_known, every_group) << lanes << " lanes, trial " << trial;
+      if (every_group) {
+        ++whole_blocks;
+        int32_t block_max = INT16_MIN;
+        for (const BackgroundVoxel& e : expected)
+          if (e.meta & 0x80) block_max = std::max(block_max, int32_t(e.lo));
+        ASSERT_EQ(out.block_max, block_max) << lanes << " lanes, trial " << trial;
+      }
     }
   }
+  EXPECT_GT(whole_blocks, 40u);
   EXPECT_GT(changed_total, 100000u);
   EXPECT_GT(coloured, 5000u);
   EXPECT_GT(fell_total, 20u);
