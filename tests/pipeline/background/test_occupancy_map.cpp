@@ -50,6 +50,15 @@ std::vector<Eigen::Isometry3f> random_poses(uint64_t seed, int n) {
   return out;
 }
 
+// A default-config map of cluttered_room(room_seed) after n frames from random_poses(pose_seed).
+OccupancyMap mapped_room(uint64_t room_seed, uint64_t pose_seed, int n) {
+  const Room room = cluttered_room(room_seed);
+  OccupancyMap map{OccupancyMapConfig{}};
+  for (const auto& T : random_poses(pose_seed, n))
+    EXPECT_TRUE(map.integrate(testing::render(room, PinholeCamera{}, T)).is_ok());
+  return map;
+}
+
 std::vector<Leaf> leaves(const OccupancyMap& m) {
   std::vector<Leaf> out;
   m.for_each_leaf([&](const Leaf& l) { out.push_back(l); });
@@ -501,11 +510,7 @@ TEST(OccupancyMap, QueriesMatchBruteForce) {
 }
 
 TEST(OccupancyMap, MarchVisitsContiguousCellsMatchingPointQueries) {
-  const Room room = cluttered_room(13);
-  OccupancyMapConfig cfg;
-  OccupancyMap map(cfg);
-  for (const auto& T : random_poses(8, 6))
-    ASSERT_TRUE(map.integrate(testing::render(room, PinholeCamera{}, T)).is_ok());
+  const OccupancyMap map = mapped_room(13, 8, 6);
   testing::Rng rng{5};
   int coarse = 0, fine = 0;
   for (int i = 0; i < 200; ++i) {
@@ -532,11 +537,8 @@ TEST(OccupancyMap, MarchVisitsContiguousCellsMatchingPointQueries) {
 }
 
 TEST(OccupancyMap, WeightedMarchIsTheMarchSumBitForBit) {
-  const Room room = cluttered_room(21);
-  OccupancyMapConfig cfg;
-  OccupancyMap map(cfg);
-  for (const auto& T : random_poses(3, 5))
-    ASSERT_TRUE(map.integrate(testing::render(room, PinholeCamera{}, T)).is_ok());
+  const OccupancyMap map = mapped_room(21, 3, 5);
+  const OccupancyMapConfig cfg;
   // A weight that differs at every stored value, so a wrong table entry changes the sum.
   const auto weight = [](float l) { return 0.5f + 0.25f * std::sin(7.0f * l) + 0.001f * l; };
   const std::vector<float> table = map.tabulate_log_odds(weight);
