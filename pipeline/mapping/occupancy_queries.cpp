@@ -198,8 +198,7 @@ bool dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t
 }  // namespace
 
 // kOccupiedOnly: a fine block without an occupied voxel (its summary's max log-odds) is one
-// segment, for callers that only look for the first occupied cell (render_depth). visit(segment,
-// stored log-odds of its cell) returns false to stop.
+// segment, for callers that only look for the first occupied cell (render_depth).
 template <bool kOccupiedOnly = false, typename F>
 static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
                        const Eigen::Vector3f& d, float max_dist, F&& visit) {
@@ -209,17 +208,15 @@ static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
   dda(o, d, m.block_size, 0.0f, max_dist, -big, big,
       [&](const Eigen::Vector3i& bk, float te, float tx) {
         const uint32_t bi = m.find_block(bk);
-        if (bi == BlockHash::kNone)
-          return visit(Seg{te, tx, 0.0f, Occupancy::kUnknown, kInf, 3}, int16_t(0));
+        if (bi == BlockHash::kNone) return visit(Seg{te, tx, 0.0f, Occupancy::kUnknown, kInf, 3});
         const Block& b = m.blocks[bi];
         if (b.slab < 0)
           return visit(Seg{te, tx, float(b.coarse.lo) * kLogOddsScale, m.state(b.coarse),
-                           dist_metres(b.coarse.dist), 3},
-                       b.coarse.lo);
+                           dist_metres(b.coarse.dist), 3});
         if constexpr (kOccupiedOnly) {
           if (!(float(b.max_lo) > m.occ_thr_q))
-            return visit(Seg{te, tx, float(b.max_lo) * kLogOddsScale, Occupancy::kUnknown, kInf, 3},
-                         b.max_lo);
+            return visit(
+                Seg{te, tx, float(b.max_lo) * kLogOddsScale, Occupancy::kUnknown, kInf, 3});
         }
         const Voxel* vox = m.fine(b);
         const Eigen::Vector3i vlo = bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
@@ -227,8 +224,7 @@ static void march_impl(const OccupancyMap::Impl& m, const Eigen::Vector3f& o,
             o, d, m.res, te, tx, vlo, vhi, [&](const Eigen::Vector3i& vk, float a, float bb) {
               const Voxel& v = vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
               return visit(
-                  Seg{a, bb, float(v.lo) * kLogOddsScale, m.state(v), dist_metres(v.dist), 0},
-                  v.lo);
+                  Seg{a, bb, float(v.lo) * kLogOddsScale, m.state(v), dist_metres(v.dist), 0});
             });
       });
 }
@@ -245,8 +241,7 @@ void OccupancyMap::march(const Eigen::Vector3f& origin_W, const Eigen::Vector3f&
                          const std::function<bool(const RaySegment&)>& visit) const {
   float n;
   if (!marchable(origin_W, dir_W, max_dist, &n)) return;
-  march_impl(*impl_, origin_W, dir_W / n, max_dist,
-             [&](const RaySegment& s, int16_t) { return visit(s); });
+  march_impl(*impl_, origin_W, dir_W / n, max_dist, visit);
 }
 
 std::vector<float> OccupancyMap::tabulate_log_odds(const std::function<float(float)>& f) const {
@@ -354,7 +349,7 @@ Image<float> OccupancyMap::render_depth(const PinholeCamera& cam,
       const float n = ray.norm();
       const Eigen::Vector3f d = R * ray / n;
       float hit = 0.0f;
-      march_impl<true>(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s, int16_t) {
+      march_impl<true>(*impl_, o, d, cam.d_max * n, [&](const RaySegment& s) {
         if (s.state == Occupancy::kOccupied) {
           hit = s.t_enter / n;
           return false;
