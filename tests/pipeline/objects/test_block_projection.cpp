@@ -388,8 +388,8 @@ TEST(BlockProjection, EveryBackgroundUpdateBuildMatchesThePlainReference) {
       // The whole block read: every group of `lanes` voxels has an updated one.
       bool every_group = true;
       for (int g = 0; g < 512; g += lanes) {
-        const uint64_t group = (q.update[size_t(g) / 64] >> (g % 64)) &
-                               (lanes == 64 ? ~uint64_t(0) : (uint64_t(1) << lanes) - 1);
+        const uint64_t group =
+            (q.update[size_t(g) / 64] >> (g % 64)) & ((uint64_t(1) << lanes) - 1);
         every_group = every_group && group != 0;
       }
       ASSERT_EQ(out.block_max_known, every_group) << lanes << " lanes, trial " << trial;
