@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "cli/verb.hpp"
+#include "common/huge_pages.hpp"
 
 namespace semexp::cli {
 std::vector<Verb>& verb_registry() {
@@ -17,6 +18,7 @@ std::vector<Verb>& verb_registry() {
 
 int main(int argc, char** argv) {
   using semexp::cli::verb_registry;
+  semexp::keep_freed_memory();
   CLI::App app{"semexp: semantic, object-centric exploration with an MAV, log-first"};
   app.set_version_flag("--version", std::string("semexp ") + SEMEXP_VERSION);
   app.require_subcommand(1);

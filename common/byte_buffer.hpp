@@ -8,13 +8,15 @@
 #include <utility>
 #include <vector>
 
+#include "common/huge_pages.hpp"
+
 namespace semexp {
 
 // An allocator whose value-less construct leaves the element uninitialised, so that resizing a
 // byte buffer that is about to be overwritten does not zero-fill it first (for a 4 MiB chunk,
-// that fill cost as much as the chunk's CRC).
+// that fill cost as much as the chunk's CRC). Large buffers are in huge pages.
 template <typename T>
-struct NoInitAllocator : std::allocator<T> {
+struct NoInitAllocator : HugePageAllocator<T> {
   template <typename U>
   struct rebind {
     using other = NoInitAllocator<U>;

@@ -18,11 +18,13 @@
 #include <string>
 
 #include "bench/common/recorded_flight.hpp"
+#include "common/huge_pages.hpp"
 #include "pipeline/mapping/block_projection.hpp"
 #include "replay/replayer.hpp"
 
 int main(int argc, char** argv) {
   using namespace semexp;
+  keep_freed_memory();  // as the command line does
   double seconds = 60.0;
   uint64_t seed = 1;
   std::string log;

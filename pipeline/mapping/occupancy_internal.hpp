@@ -14,6 +14,7 @@
 #include <memory>
 #include <vector>
 
+#include "common/huge_pages.hpp"
 #include "pipeline/mapping/frontiers.hpp"
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_map.hpp"
@@ -177,8 +178,8 @@ class BlockHash {
   static constexpr uint64_t kEmpty = ~0ull;
   size_t slot(uint64_t key) const { return size_t((key * 0x9e3779b97f4a7c15ull) >> shift_); }
   void rehash(size_t n) {
-    std::vector<uint64_t> ok = std::move(keys_);
-    std::vector<uint32_t> ov = std::move(vals_);
+    auto ok = std::move(keys_);
+    auto ov = std::move(vals_);
     keys_.assign(n, kEmpty);
     vals_.assign(n, 0);
     mask_ = n - 1;
@@ -187,8 +188,8 @@ class BlockHash {
     for (size_t i = 0; i < ok.size(); ++i)
       if (ok[i] != kEmpty) insert(ok[i], ov[i]);
   }
-  std::vector<uint64_t> keys_;
-  std::vector<uint32_t> vals_;
+  std::vector<uint64_t, HugePageAllocator<uint64_t>> keys_;
+  std::vector<uint32_t, HugePageAllocator<uint32_t>> vals_;
   size_t mask_ = 0;
   int shift_ = 0;
   size_t size_ = 0;
@@ -214,9 +215,8 @@ struct DeltaGroup {
 };
 
 // The fine voxels of refined blocks, 512 per slab, in segments of 512 slabs (2 MiB) that never
-// move: growing copies nothing and a slab's pointer stays valid while others are added. Segments
-// ask for transparent huge pages, since faulting a growing map in 4 KiB pages at a time was a
-// visible share of integration.
+// move: growing copies nothing and a slab's pointer stays valid while others are added. Each
+// segment is one huge page (common/huge_pages.hpp).
 class SlabPool {
  public:
   static constexpr int32_t kSlabsPerSegment = 512;
@@ -357,15 +357,17 @@ struct OccupancyMap::Impl {
   bool bounded;
   Eigen::AlignedBox3f bounds;
 
-  std::vector<Block> blocks;
+  std::vector<Block, HugePageAllocator<Block>> blocks;
   occupancy_detail::SlabPool pool;
   std::vector<int32_t> free_slabs;
   BlockHash hash;
   uint64_t version = 0;
   uint32_t stamp = 0;
   size_t frontier_total = 0;
-  mutable std::vector<occupancy_detail::SurfaceSummary> summaries;  // by block index
-  mutable std::vector<uint32_t> summary_dirty;                      // blocks with summary_stale set
+  mutable std::vector<occupancy_detail::SurfaceSummary,
+                      HugePageAllocator<occupancy_detail::SurfaceSummary>>
+      summaries;                                // by block index
+  mutable std::vector<uint32_t> summary_dirty;  // blocks with summary_stale set
   mutable std::vector<Eigen::Vector3i> frontier_cache;
   mutable bool frontier_cache_valid = true;
 

@@ -1,7 +1,5 @@
 #include "pipeline/mapping/occupancy_map.hpp"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <bit>
 #include <cassert>
@@ -21,18 +19,16 @@ namespace occupancy_detail {
 
 int32_t SlabPool::add() {
   if (size_ == int32_t(segments_.size()) * kSlabsPerSegment) {
-    constexpr size_t kBytes = size_t(kSlabsPerSegment) * 512 * sizeof(Voxel);  // 2 MiB
-    void* p = std::aligned_alloc(kBytes, kBytes);
-    if (!p) throw std::bad_alloc();
-#ifdef MADV_HUGEPAGE
-    ::madvise(p, kBytes, MADV_HUGEPAGE);  // a hint; without it the pages are 4 KiB
-#endif
-    segments_.emplace_back(static_cast<Voxel*>(p));
+    constexpr size_t kBytes = size_t(kSlabsPerSegment) * 512 * sizeof(Voxel);
+    static_assert(kBytes == kHugePageBytes);
+    segments_.emplace_back(static_cast<Voxel*>(allocate_huge_pages(kBytes)));
   }
   return size_++;
 }
 
-void SlabPool::Release::operator()(Voxel* p) const { std::free(p); }
+void SlabPool::Release::operator()(Voxel* p) const {
+  release_huge_pages(p, size_t(kSlabsPerSegment) * 512 * sizeof(Voxel));
+}
 
 }  // namespace occupancy_detail
 
