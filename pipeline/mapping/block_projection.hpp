@@ -76,9 +76,25 @@ struct ObjectBlockUpdate {
 };
 void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels, ObjectBlockUpdate& out);
 
+// The update limits of a pixel of depth d (OccupancyMap::integrate): voxels with camera z < near
+// are free, near <= z <= far are hits. A valid reading (d_min <= d <= d_max and d > 0; NaN is
+// not) gives near = max(d - tau, 0) and far = d + tau; any other clears up to `clear` and hits
+// nothing (far = -1). Returns whether the reading is valid. The block kernels compute the same
+// in every lane.
+struct DepthLimits {
+  float d_min, d_max, tau, clear;
+};
+inline bool depth_limits(float d, const DepthLimits& l, float& near, float& far) {
+  const bool valid = d >= l.d_min && d <= l.d_max && d > 0.0f;
+  const float lo = d - l.tau;
+  near = valid ? (lo < 0.0f ? 0.0f : lo) : l.clear;
+  far = valid ? d + l.tau : -1.0f;
+  return valid;
+}
+
 // The background map (OccupancyMap::integrate): for each voxel in front of the camera that
 // falls inside the width x height image, its pixel (else -1), and there a miss where p.z <
-// near, else a hit where p.z <= far, with (near, far) = limits[2 pixel], limits[2 pixel + 1].
+// near, else a hit where p.z <= far, with (near, far) the depth_limits of depth[pixel].
 // For each hit, and each miss too with `miss_ranges`, its range |p| in centimetres as
 // quantise_dist rounds it (min(|p| 100 + 0.5, 65534), truncated); `dist` of other voxels is
 // left as it was or set to their range. `cut` is whether any voxel in front of the camera falls
@@ -86,7 +102,10 @@ void integrate_object_block(const ObjectBlockQuery& q, ObjectVoxel* voxels, Obje
 struct BackgroundBlockQuery {
   BlockGrid grid;
   int width, height;
-  const float* limits;  // near and far of each pixel, interleaved
+  // The depth of each pixel (the kernel reads one float per voxel: half the bytes of a table of
+  // both limits, which kept the gathers waiting on the cache).
+  const float* depth;
+  DepthLimits limits;
   bool miss_ranges;
 };
 struct BackgroundBlockProjection {

@@ -80,36 +80,13 @@ inline uint64_t bits(I m) {
 #endif
 }
 
-// The near and far limits of the pixel in each lane, from the interleaved pairs at `limits`
-// (every pair readable): one 64-bit gather per pair instead of two 32-bit ones.
-inline void gather_limits(const float* limits, I pixel, F& near, F& far) {
-#if LANES == 16
-  const __m512i index = __m512i(pixel);
-  const __m512 a =
-      _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_castsi512_si256(index), limits, 8));
-  const __m512 b =
-      _mm512_castsi512_ps(_mm512_i32gather_epi64(_mm512_extracti32x8_epi32(index, 1), limits, 8));
-  const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
-  near = F(_mm512_permutex2var_ps(a, even, b));
-  far = F(_mm512_permutex2var_ps(a, _mm512_add_epi32(even, _mm512_set1_epi32(1)), b));
-#elif LANES == 8
-  const __m256i index = __m256i(pixel);
-  const auto* base = reinterpret_cast<const long long*>(limits);
-  const __m256 a =
-      _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_castsi256_si128(index), 8));
-  const __m256 b =
-      _mm256_castsi256_ps(_mm256_i32gather_epi64(base, _mm256_extracti128_si256(index, 1), 8));
-  // Within each 128-bit half: a's pairs, then b's; the 64-bit permute puts a's first.
-  const __m256 n = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
-  const __m256 f = _mm256_shuffle_ps(a, b, _MM_SHUFFLE(3, 1, 3, 1));
-  near = F(_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(n), _MM_SHUFFLE(3, 1, 2, 0))));
-  far = F(_mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(f), _MM_SHUFFLE(3, 1, 2, 0))));
-#else
-  for (int l = 0; l < LANES; ++l) {
-    near[l] = limits[2 * size_t(pixel[l])];
-    far[l] = limits[2 * size_t(pixel[l]) + 1];
-  }
-#endif
+// The near and far limits (depth_limits) of the pixel in each lane: the same operations on each.
+inline void gather_limits(const float* depth, const DepthLimits& l, I pixel, F& near, F& far) {
+  const F d = gather(depth, pixel);
+  const I valid = (d >= l.d_min) & (d <= l.d_max) & (d > 0.0f);
+  const F lo = d - l.tau;
+  near = valid ? (lo < 0.0f ? F{} : lo) : F{} + l.clear;
+  far = valid ? d + l.tau : F{} - 1.0f;
 }
 
 struct Points {
@@ -334,7 +311,7 @@ void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjecti
       if (bits(ok) == 0) continue;
       // Lanes outside the image read pixel 0 (unmasked gathers are the fast ones) and drop it.
       F near, far;
-      gather_limits(q.limits, ok ? pix : I{}, near, far);
+      gather_limits(q.depth, q.limits, ok ? pix : I{}, near, far);
       const uint64_t is_miss = bits(ok & (p.z < near));
       const uint64_t is_hit = bits(ok & (p.z <= far)) & ~is_miss;
       miss |= is_miss << (i & 63);

@@ -589,23 +589,17 @@ BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W,
 // ---------------------------------------------------------------------------------------------
 
 namespace {
-// The per-pixel limits of integrate for the depths d[0, n), as near[i], reach[i] and the pairs
-// limits[2 i, 2 i + 1] = (near, far); returns the largest reach. One branch-free pass (a NaN
-// depth fails every comparison and so is invalid).
-float pixel_limits(const float* __restrict d, size_t n, float d_min, float d_max, float tau,
-                   float clear, float* __restrict near, float* __restrict reach,
-                   float* __restrict limits) {
+// The per-pixel limits of integrate for the depths d[0, n) (depth_limits), as near[i] and
+// reach[i] (the largest z updated: far for a valid reading, else near); returns the largest
+// reach.
+float pixel_limits(const float* __restrict d, size_t n, const DepthLimits& l,
+                   float* __restrict near, float* __restrict reach) {
   float reach_max = 0.0f;
   for (size_t i = 0; i < n; ++i) {
-    const float di = d[i];
-    const bool valid = di >= d_min && di <= d_max && di > 0.0f;
-    const float lo = valid ? std::max(di - tau, 0.0f) : clear;
-    const float hi = valid ? di + tau : -1.0f;
-    const float r = valid ? hi : clear;
+    float lo, hi;
+    const float r = depth_limits(d[i], l, lo, hi) ? hi : lo;
     near[i] = lo;
     reach[i] = r;
-    limits[2 * i] = lo;
-    limits[2 * i + 1] = hi;
     reach_max = std::max(reach_max, r);
   }
   return reach_max;
@@ -676,9 +670,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   std::vector<float>& reach = m.reach;
   near.resize(size_t(W) * H);
   reach.resize(size_t(W) * H);
-  m.limits.resize(2 * size_t(W) * H);  // near and far of each pixel, for the block kernels
-  const float reach_max = pixel_limits(frame.depth.data.data(), near.size(), cam.d_min, cam.d_max,
-                                       tau, clear, near.data(), reach.data(), m.limits.data());
+  const DepthLimits limits{cam.d_min, cam.d_max, tau, clear};
+  const float reach_max =
+      pixel_limits(frame.depth.data.data(), near.size(), limits, near.data(), reach.data());
   const Rgb8* rgb = frame.rgb.empty() ? nullptr : frame.rgb.data.data();
 
   ++m.version;
@@ -772,7 +766,8 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     const BackgroundBlockQuery query{.grid = grid_at(p0_C),
                                      .width = W,
                                      .height = H,
-                                     .limits = m.limits.data(),
+                                     .depth = frame.depth.data.data(),
+                                     .limits = limits,
                                      .miss_ranges = m.config.free_space_distance};
     project_background_block(query, proj);
     const bool cut = proj.cut;

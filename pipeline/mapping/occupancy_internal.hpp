@@ -373,7 +373,6 @@ struct OccupancyMap::Impl {
 
   // Per-update scratch, kept so that frames reuse its memory (fresh pages are costly).
   std::vector<float> near, reach;   // per-pixel update limits (integrate)
-  std::vector<float> limits;        // near and far interleaved, for the block kernels
   std::vector<uint32_t> rgb_words;  // the frame's colours as r | g << 8 | b << 16
   occupancy_detail::Pyramid pyramid;
   DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta

@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -198,8 +199,10 @@ ExpectedBackground reference(const BackgroundBlockQuery& q, int i) {
     return e;
   }
   e.pixel = int32_t(v + 0.5f) * q.width + int32_t(u + 0.5f);
-  e.miss = p.z() < q.limits[2 * size_t(e.pixel)];
-  e.hit = !e.miss && p.z() <= q.limits[2 * size_t(e.pixel) + 1];
+  float near, far;
+  depth_limits(q.depth[e.pixel], q.limits, near, far);
+  e.miss = p.z() < near;
+  e.hit = !e.miss && p.z() <= far;
   return e;
 }
 
@@ -208,14 +211,15 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
   std::uniform_real_distribution<float> uni(-1.0f, 1.0f);
   const int W = 40, H = 30;
   const PinholeCamera cam = test_camera(W, H, 30.0f);
-  std::vector<float> near(size_t(W) * H), far(near.size());
+  std::vector<float> depth(size_t(W) * H);
   size_t misses = 0, hits = 0, outside = 0, cut_blocks = 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int trial = 0; trial < 300; ++trial) {
-    for (size_t k = 0; k < near.size(); ++k) {
-      const float d = 1.0f + 0.5f * (uni(rng) + 1.0f);
-      const bool valid = uni(rng) > -0.8f;
-      near[k] = valid ? d - 0.03f : 0.2f * (uni(rng) + 1.0f);
-      far[k] = valid ? d + 0.03f : -1.0f;
+    // Readings in range, and invalid ones of every kind: too near, too far, zero, negative, NaN.
+    for (float& d : depth) {
+      const float x = uni(rng);
+      d = x > -0.8f ? 1.0f + 0.5f * (uni(rng) + 1.0f)
+                    : std::array<float, 5>{0.05f, 9.0f, 0.0f, -1.0f, nan}[size_t(rng() % 5)];
     }
     const Eigen::Matrix3f R =
         Eigen::AngleAxisf(1.5f * uni(rng),
@@ -227,12 +231,10 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
     q.grid = block_grid(origin, R.col(0) * res, R.col(1) * res, R.col(2) * res, cam);
     q.width = W;
     q.height = H;
-    std::vector<float> limits;
-    for (size_t k = 0; k < near.size(); ++k) {
-      limits.push_back(near[k]);
-      limits.push_back(far[k]);
-    }
-    q.limits = limits.data();
+    q.depth = depth.data();
+    // A band wider than the nearest readings in some trials (near clamped at 0), and clearing
+    // distances of either side of the block.
+    q.limits = {0.1f, 4.0f, trial % 5 == 0 ? 1.2f : 0.03f, 0.2f * (uni(rng) + 1.0f)};
     q.miss_ranges = trial % 2 == 0;
     bool cut = false;
     std::vector<ExpectedBackground> expected;
