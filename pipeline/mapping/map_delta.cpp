@@ -52,16 +52,31 @@ void DeltaWriter::reset(uint32_t kind, uint64_t sequence, uint32_t value_size,
   sequence_ = sequence;
   value_size_ = value_size;
   group_shift_ = group_shift;
-  keys_.clear();
+  low_mask_ = group_shift == 0 ? 0 : (~0ull >> (64 - group_shift));
+  count_ = 0;
+  last_key_ = 0;
+  groups_.clear();
+  lows_used_ = 0;
   values_used_ = 0;
   header_.clear();
 }
 
 void DeltaWriter::add(uint64_t key, const uint8_t* value) {
-  assert(keys_.empty() || key > keys_.back());
-  keys_.push_back(key);
-  if (values_used_ + value_size_ > values_.size())
-    values_.resize(std::max(2 * values_.size(), values_used_ + value_size_));
+  assert(count_ == 0 || key > last_key_);
+  const uint64_t hi = key >> group_shift_, lo = key & low_mask_;
+  // The key's low part as it is stored (absolute for a group's first entry, else the gap), and
+  // its group, as the entry comes: finish() does not pass over the keys again.
+  uint64_t low = lo;
+  if (count_ > 0 && hi == groups_.back().first) {
+    ++groups_.back().second;
+    low = lo - (last_key_ & low_mask_);
+  } else {
+    groups_.emplace_back(hi, 1);
+  }
+  last_key_ = key;
+  ++count_;
+  if (lows_.size() - lows_used_ < 10 || values_.size() - values_used_ < value_size_) grow();
+  lows_used_ = size_t(write_varint(lows_.data() + lows_used_, low) - lows_.data());
   // The usual 8-byte value as one move.
   if (value_size_ == 8)
     std::memcpy(values_.data() + values_used_, value, 8);
@@ -70,58 +85,44 @@ void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   values_used_ += value_size_;
 }
 
+void DeltaWriter::grow() {
+  // Room for one more varint and value, doubling: the buffers keep their memory across payloads.
+  if (lows_.size() - lows_used_ < 10) lows_.resize(std::max<size_t>(2 * lows_.size(), 1024));
+  if (values_.size() - values_used_ < value_size_)
+    values_.resize(std::max(2 * values_.size(), values_used_ + 1024 * size_t(value_size_)));
+}
+
 std::vector<uint8_t> DeltaWriter::finish() {
   std::vector<uint8_t> out;
-  const size_t n = keys_.size();
-  // Untouched capacity costs nothing; the buffer is cut to its size at the end.
-  out.reserve(64 + header_.size() + (20 + 10 + value_size_) * n);
-  for (uint8_t b : kMagic) out.push_back(b);
-  out.push_back(header_.empty() ? kFormat : kFormatHeader);
-  put_varint(out, kind_);
-  put_varint(out, sequence_);
-  put_varint(out, value_size_);
-  put_varint(out, group_shift_);
-  if (!header_.empty()) {
-    put_varint(out, header_.size());
-    out.insert(out.end(), header_.begin(), header_.end());
-  }
-  put_varint(out, n);
-  const uint64_t low_mask = group_shift_ == 0 ? 0 : (~0ull >> (64 - group_shift_));
-  // Groups: (gap of the high part, entry count).
-  std::vector<std::pair<uint64_t, uint64_t>>& groups = groups_;
-  groups.clear();
-  for (uint64_t k : keys_) {
-    const uint64_t hi = group_shift_ == 0 ? k : k >> group_shift_;
-    if (groups.empty() || groups.back().first != hi)
-      groups.emplace_back(hi, 1);
-    else
-      ++groups.back().second;
-  }
-  put_varint(out, groups.size());
-  // The varints straight into a buffer sized for the longest (a group's gap and count up to 10
-  // bytes each, a key's low part as long as the largest), cut to size after. Tight, since every
-  // page of a fresh buffer costs a fault.
-  size_t low_bytes = 1;
-  for (uint64_t v = low_mask; v >= 0x80; v >>= 7) ++low_bytes;
-  const size_t head = out.size();
-  out.resize(head + 20 * groups.size() + low_bytes * n + n * value_size_);
-  uint8_t* p = out.data() + head;
+  const size_t n = count_;
+  // The exact size: the fixed fields (at most 64 bytes), the header, the group varints (at most
+  // 20 bytes each), the low parts and the values; cut to size at the end.
+  out.resize(64 + header_.size() + 20 * groups_.size() + lows_used_ + n * value_size_);
+  uint8_t* p = out.data();
   auto varint = [&p](uint64_t v) { p = write_varint(p, v); };
+  std::memcpy(p, kMagic, 4);
+  p += 4;
+  *p++ = header_.empty() ? kFormat : kFormatHeader;
+  varint(kind_);
+  varint(sequence_);
+  varint(value_size_);
+  varint(group_shift_);
+  if (!header_.empty()) {
+    varint(header_.size());
+    std::memcpy(p, header_.data(), header_.size());
+    p += header_.size();
+  }
+  varint(n);
+  // Groups: (gap of the high part, entry count); a group_shift of 0 makes every key a group.
+  varint(groups_.size());
   uint64_t prev_hi = 0;
-  for (const auto& [hi, cnt] : groups) {
+  for (const auto& [hi, cnt] : groups_) {
     varint(hi - prev_hi);
     varint(cnt);
     prev_hi = hi;
   }
-  size_t at = 0;
-  for (const auto& [hi, cnt] : groups) {
-    uint64_t prev_lo = 0;
-    for (uint64_t j = 0; j < cnt; ++j, ++at) {
-      const uint64_t lo = keys_[at] & low_mask;
-      varint(j == 0 ? lo : lo - prev_lo);
-      prev_lo = lo;
-    }
-  }
+  if (lows_used_ > 0) std::memcpy(p, lows_.data(), lows_used_);
+  p += lows_used_;
   // The values as planes: byte b of every value, then byte b + 1.
   uint8_t* dst = p;
   size_t done = 0;
@@ -147,9 +148,7 @@ std::vector<uint8_t> DeltaWriter::finish() {
     for (size_t i = done; i < n; ++i) dst[size_t(b) * n + i] = values_[i * value_size_ + b];
   dst += size_t(value_size_) * n;
   out.resize(size_t(dst - out.data()));
-  keys_.clear();
-  values_used_ = 0;
-  header_.clear();
+  reset(kind_, sequence_, value_size_, group_shift_);
   return out;
 }
 

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/byte_buffer.hpp"
 #include "common/fnv1a.hpp"
 #include "common/result.hpp"
 #include "common/varint.hpp"
@@ -37,7 +38,7 @@ class DeltaWriter {
   void reset(uint32_t kind, uint64_t sequence, uint32_t value_size, uint32_t group_shift = 0);
   // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
   void add(uint64_t key, const uint8_t* value);
-  size_t entries() const { return keys_.size(); }
+  size_t entries() const { return count_; }
   // Bytes of a kind-specific header (1 to 1024 bytes; format 2), or none (format 1).
   void set_header(std::vector<uint8_t> header) { header_ = std::move(header); }
   // The payload; the writer is empty afterwards.
@@ -48,11 +49,16 @@ class DeltaWriter {
   uint64_t sequence_ = 0;
   uint32_t value_size_ = 1;
   uint32_t group_shift_ = 0;
-  std::vector<uint64_t> keys_;
-  std::vector<uint8_t> values_;  // the first values_used_ bytes hold the values added
+  uint64_t low_mask_ = 0;
+  void grow();
+  size_t count_ = 0;
+  uint64_t last_key_ = 0;
+  std::vector<std::pair<uint64_t, uint64_t>> groups_;  // (high part, entry count)
+  ByteBuffer lows_;  // the first lows_used_ bytes: the keys' low parts as varints
+  size_t lows_used_ = 0;
+  ByteBuffer values_;  // the first values_used_ bytes hold the values added
   size_t values_used_ = 0;
   std::vector<uint8_t> header_;
-  std::vector<std::pair<uint64_t, uint64_t>> groups_;  // finish()'s scratch
 };
 
 // A decoded payload: keys[i] with value bytes values[i * value_size, (i + 1) * value_size).
