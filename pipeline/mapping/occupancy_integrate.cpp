@@ -363,9 +363,10 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
   // a block of mixed states stays as it is.
   const bool one_state =
       b.free == kMaskAll || b.unknown == kMaskAll || (mask_empty(b.free) && mask_empty(b.unknown));
-  const BlockMask* changed = masks ? &masks->changed : nullptr;
+  const bool edited =
+      entries.size() > entry_begin || (masks && masks->old0 && !mask_empty(masks->changed));
   if (!one_state) {
-    if (entries.size() > entry_begin) push_fine_group(morton, bi, entry_begin, changed);
+    if (edited) push_fine_group(morton, bi, entry_begin, masks);
     return;
   }
   const Voxel* v = fine(b);
@@ -407,25 +408,41 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
       groups.push_back({morton, bi, entry_begin, entry_begin + 1, kBlockVoxels});
     }
     refresh_masks(bi);
-  } else if (entries.size() > entry_begin) {
-    push_fine_group(morton, bi, entry_begin, changed);
+  } else if (edited) {
+    push_fine_group(morton, bi, entry_begin, masks);
   }
 }
 
 void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin,
-                                         const BlockMask* changed_bits) {
-  const uint32_t end = uint32_t(entries.size());
+                                         const MaskChange* masks) {
   // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
   // whose voxels all hold the same new value, one entry each: free space converging next to a
   // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
   // changed voxel are examined. The cells replace the group's entries (never more of them).
   BlockMask changed{}, done{};
-  if (changed_bits) {
-    changed = *changed_bits;
+  std::array<Voxel, kBlockVoxels>& olds = group_olds;
+  uint32_t end = uint32_t(entries.size());
+  if (masks) changed = masks->changed;
+  if (masks && masks->old0) {
+    // No entries yet: the old values from the block update's words, and room for the cells
+    // (never more of them than changed voxels).
+    uint32_t n = 0;
+    for (size_t word = 0; word < changed.size(); ++word) {
+      n += uint32_t(std::popcount(changed[word]));
+      for (uint64_t m = changed[word]; m; m &= m - 1) {
+        const size_t i = word * 64 + size_t(__builtin_ctzll(m));
+        const uint32_t w0 = masks->old0[i], w1 = masks->old1[i];
+        olds[i] = Voxel{int16_t(uint16_t(w0)), uint16_t(w0 >> 16),
+                        Rgb8{uint8_t(w1), uint8_t(w1 >> 8), uint8_t(w1 >> 16)}, uint8_t(w1 >> 24)};
+      }
+    }
+    entries.resize(begin + n);
+    end = begin + n;
   } else {
     for (uint32_t i = begin; i < end; ++i) {
       const unsigned vi = entries[i].sub - 512u;
-      changed[vi >> 6] |= uint64_t(1) << (vi & 63);
+      if (!masks) changed[vi >> 6] |= uint64_t(1) << (vi & 63);
+      olds[vi] = entries[i].old;
     }
   }
   // Touched 2^3 cubes as bits; cube of voxel (x, y, z) is x / 2 + 4 (y / 2) + 16 (z / 2). A z
@@ -439,8 +456,6 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
         if (rows & (3u << (2 * x))) touched2 |= uint64_t(1) << (x + 4 * (y >> 1) + 16 * (z >> 1));
     }
   }
-  std::array<Voxel, kBlockVoxels>& olds = group_olds;
-  for (uint32_t i = begin; i < end; ++i) olds[entries[i].sub - 512u] = entries[i].old;
   const Voxel* v = fine(blocks[bi]);
   // The voxel index of corner (0, 0, 0) of 2^3 cube g (g = x + 4 y + 16 z in cubes).
   auto cube_first = [](unsigned g) {
@@ -833,24 +848,21 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     update_query.block_max_lo = b.max_lo;
     update_background_block(update_query, vox, updated);
     const uint32_t begin = uint32_t(m.entries.size());
+    // The changed voxels' entries are made by push_fine_group from the update's old words.
     Impl::MaskChange masks;
+    masks.old0 = updated.old0.data();
+    masks.old1 = updated.old1.data();
+    bool any_changed = false;
     for (int word = 0; word < kBlockVoxels / 64; ++word) {
       const uint64_t ch = updated.changed[size_t(word)];
+      any_changed = any_changed || ch != 0;
       masks.changed[size_t(word)] = ch;
       masks.free[size_t(word)] = updated.free[size_t(word)];
       masks.unknown[size_t(word)] = updated.unknown[size_t(word)];
       masks.max_fell = masks.max_fell || updated.fell[size_t(word)] != 0;
-      for (uint64_t left = ch; left; left &= left - 1) {
-        const int idx = 64 * word + __builtin_ctzll(left);
-        const uint32_t w0 = updated.old0[size_t(idx)], w1 = updated.old1[size_t(idx)];
-        const Voxel before{int16_t(uint16_t(w0)), uint16_t(w0 >> 16),
-                           Rgb8{uint8_t(w1), uint8_t(w1 >> 8), uint8_t(w1 >> 16)},
-                           uint8_t(w1 >> 24)};
-        m.entries.push_back({uint16_t(512 + idx), vox[idx], before});
-      }
     }
     // A fine block left as it was stays as it was: it did not collapse after its last change.
-    if (m.entries.size() == begin) {
+    if (!any_changed) {
       if (was_fine) return;
     } else {
       masks.any_observed = true;  // every updated voxel is observed

@@ -444,6 +444,10 @@ struct OccupancyMap::Impl {
     // log-odds, and no rescan is needed when the maximum fell.
     bool block_max_known = false;
     int16_t block_max = std::numeric_limits<int16_t>::min();
+    // When set, the changed voxels have no entries: their old values are the block update's two
+    // words per voxel (by voxel index, bytes 0-3 and 4-7 of the voxel).
+    const uint32_t* old0 = nullptr;
+    const uint32_t* old1 = nullptr;
   };
   // `masks`: the edited voxels' states as the block update computed them (else from the
   // entries).
@@ -453,7 +457,7 @@ struct OccupancyMap::Impl {
   // Adds the group of fine block bi's voxel entries entries[begin, end()), first grouped into
   // its cells (write_delta), while the block's voxels are still in cache. `changed`: the
   // entries' voxels as bits, if the caller has them.
-  void push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin, const BlockMask* changed);
+  void push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin, const MaskChange* masks);
   void refresh_masks(uint32_t bi);
   // refresh_masks after the edits entries[begin, end) of block bi's fine voxels, from the
   // block's current masks (those of its coarse value for a block just expanded) and the edited
