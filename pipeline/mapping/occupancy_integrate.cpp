@@ -163,6 +163,39 @@ std::vector<uint8_t> camera_header(const Eigen::Vector3f& c, bool colour) {
   }
   return h;
 }
+// The bytes of a coarse block or uniform cube cell, absolute: kind 4 codes its range plus one
+// and its meta byte with the observed bit flipped, so that free space ("never" hit, observed,
+// weight 0) codes as zeros like its usual log-odds code.
+uint64_t absolute_cell(const Voxel& v, const LoCode& lc) {
+  uint8_t buf[8];
+  serialise(v, lc, buf);
+  const uint16_t dist = uint16_t(v.dist + 1);
+  buf[2] = uint8_t(dist);
+  buf[3] = uint8_t(dist >> 8);
+  buf[7] ^= kObservedBit;  // and an observed meta byte of weight 0 as 0
+  uint64_t w;
+  std::memcpy(&w, buf, 8);
+  return w;
+}
+// The coding of voxel cells relative to their old values, for the map's update in progress.
+RangeCoding write_coding(const OccupancyMap::Impl& m) {
+  RangeCoding rc;
+  rc.camera = m.delta_camera;
+  rc.res = m.res;
+  rc.colour = m.delta_colour;
+  rc.free_space_distance = m.config.free_space_distance;
+  rc.max_weight = m.config.colour_max_weight;
+  return rc;
+}
+uint64_t relative_cell(const Voxel& v, const Voxel& old, const LoCode& lc, RangeCoding& rc,
+                       uint64_t key) {
+  uint8_t buf[8];
+  serialise_relative(v, old, lc, rc, key, buf);
+  uint64_t w;
+  std::memcpy(&w, buf, 8);
+  return w;
+}
+
 // Returns false when the log-odds code is outside [min_q, max_q].
 bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
   const int lo = int(min_q) + int(uint16_t(in[0] | in[1] << 8)) * int(step);
@@ -295,8 +328,8 @@ void OccupancyMap::Impl::finish_coarse_edit(uint32_t bi, const Voxel& old) {
   Block& b = blocks[bi];
   if (b.coarse == old) return;
   const Block& kb = b;
-  const uint32_t begin = uint32_t(entries.size());
-  entries.push_back({0, b.coarse});
+  const uint32_t begin = uint32_t(cells.size());
+  cells.push_back({absolute_cell(b.coarse, LoCode(min_q, lo_step)), 0});
   groups.push_back(
       {block_morton(kb.key.x(), kb.key.y(), kb.key.z()), bi, begin, begin + 1, kBlockVoxels});
   refresh_masks(bi);
@@ -404,8 +437,9 @@ void OccupancyMap::Impl::finish_fine_edit(uint32_t bi, bool was_fine, const Voxe
     b.coarse = c;
     entries.resize(entry_begin);
     if (was_fine || !(c == old)) {
-      entries.push_back({0, c});
-      groups.push_back({morton, bi, entry_begin, entry_begin + 1, kBlockVoxels});
+      const uint32_t cb = uint32_t(cells.size());
+      cells.push_back({absolute_cell(c, LoCode(min_q, lo_step)), 0});
+      groups.push_back({morton, bi, cb, cb + 1, kBlockVoxels});
     }
     refresh_masks(bi);
   } else if (edited) {
@@ -418,17 +452,15 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
   // Changed voxels of a fine block are grouped into the largest aligned cubes (4^3, then 2^3)
   // whose voxels all hold the same new value, one entry each: free space converging next to a
   // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
-  // changed voxel are examined. The cells replace the group's entries (never more of them).
+  // changed voxel are examined.
   BlockMask changed{}, done{};
   std::array<Voxel, kBlockVoxels>& olds = group_olds;
-  uint32_t end = uint32_t(entries.size());
+  uint32_t n_changed = 0;
   if (masks) changed = masks->changed;
   if (masks && masks->old0) {
-    // No entries yet: the old values from the block update's words, and room for the cells
-    // (never more of them than changed voxels).
-    uint32_t n = 0;
+    // No entries: the old values from the block update's words.
     for (size_t word = 0; word < changed.size(); ++word) {
-      n += uint32_t(std::popcount(changed[word]));
+      n_changed += uint32_t(std::popcount(changed[word]));
       for (uint64_t m = changed[word]; m; m &= m - 1) {
         const size_t i = word * 64 + size_t(__builtin_ctzll(m));
         const uint32_t w0 = masks->old0[i], w1 = masks->old1[i];
@@ -436,26 +468,20 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
                         Rgb8{uint8_t(w1), uint8_t(w1 >> 8), uint8_t(w1 >> 16)}, uint8_t(w1 >> 24)};
       }
     }
-    entries.resize(begin + n);
-    end = begin + n;
   } else {
+    const uint32_t end = uint32_t(entries.size());
+    n_changed = end - begin;
     for (uint32_t i = begin; i < end; ++i) {
       const unsigned vi = entries[i].sub - 512u;
       if (!masks) changed[vi >> 6] |= uint64_t(1) << (vi & 63);
       olds[vi] = entries[i].old;
     }
+    entries.resize(begin);
   }
-  // Touched 2^3 cubes as bits; cube of voxel (x, y, z) is x / 2 + 4 (y / 2) + 16 (z / 2). A z
-  // layer's word holds rows of 8 bits, so a cube's pair of bits in x within its pair of rows.
-  uint64_t touched2 = 0;
-  for (unsigned z = 0; z < 8; ++z) {
-    const uint64_t w = changed[z];
-    for (unsigned y = 0; y < 8; y += 2) {
-      const unsigned rows = unsigned((w >> (8 * y)) | (w >> (8 * y + 8))) & 0xFFu;
-      for (unsigned x = 0; x < 4; ++x)
-        if (rows & (3u << (2 * x))) touched2 |= uint64_t(1) << (x + 4 * (y >> 1) + 16 * (z >> 1));
-    }
-  }
+  const LoCode lc(min_q, lo_step);
+  RangeCoding rc = write_coding(*this);
+  const uint32_t first = uint32_t(cells.size());
+  const uint64_t touched2 = touched_cubes2(changed);
   const Voxel* v = fine(blocks[bi]);
   // The voxel index of corner (0, 0, 0) of 2^3 cube g (g = x + 4 y + 16 z in cubes).
   auto cube_first = [](unsigned g) {
@@ -478,14 +504,12 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
     const uint64_t row = side == 4 ? 0x0F0F0F0Full : 0x0303ull;
     for (int k = 0; k < side; ++k) done[size_t(z + k)] |= row << (x + 8 * y);
   };
-  uint32_t out = begin;
   // A touched 4^3 cube is uniform when its eight 2^3 cubes are, with one value.
   uint64_t covered2 = 0;
   for (unsigned c = 0; c < 8; ++c) {
     const unsigned g0 = (c & 1) * 2 + 4 * (((c >> 1) & 1) * 2) + 16 * (((c >> 2) & 1) * 2);
-    uint64_t sub8 = 0;
-    for (unsigned k = 0; k < 8; ++k)
-      sub8 |= uint64_t(1) << (g0 + (k & 1) + 4 * ((k >> 1) & 1) + 16 * (k >> 2));
+    // Its 2^3 cubes g0 + (0 or 1) + (0 or 4) + (0 or 16).
+    const uint64_t sub8 = uint64_t(0x330033) << g0;
     if (!(touched2 & sub8)) continue;
     bool u = true;
     const Voxel& x = v[cube_first(g0)];
@@ -496,22 +520,22 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
     if (!u) continue;
     covered2 |= sub8;
     mark_cube(4, int(c & 1) * 4, int((c >> 1) & 1) * 4, int((c >> 2) & 1) * 4);
-    entries[out++] = {uint16_t(1 + c), x, Voxel{}};
+    cells.push_back({absolute_cell(x, lc), uint16_t(1 + c)});
   }
   for (uint64_t m = touched2 & ~covered2; m; m &= m - 1) {
     const unsigned gi = unsigned(__builtin_ctzll(m));
     if (!uniform2(gi)) continue;
     mark_cube(2, int(gi & 3) * 2, int((gi >> 2) & 3) * 2, int((gi >> 4) & 3) * 2);
-    entries[out++] = {uint16_t(16 + gi), v[cube_first(gi)], Voxel{}};
+    cells.push_back({absolute_cell(v[cube_first(gi)], lc), uint16_t(16 + gi)});
   }
   for (size_t word = 0; word < changed.size(); ++word) {
     for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1) {
       const unsigned i = unsigned(word * 64) + unsigned(__builtin_ctzll(m));
-      entries[out++] = {uint16_t(512 + i), v[i], olds[i]};
+      const uint16_t sub = uint16_t(512 + i);
+      cells.push_back({relative_cell(v[i], olds[i], lc, rc, morton << 10 | sub), sub});
     }
   }
-  entries.resize(out);
-  groups.push_back({morton, bi, begin, out, end - begin});
+  groups.push_back({morton, bi, first, uint32_t(cells.size()), n_changed});
 }
 
 void OccupancyMap::Impl::update_frontiers() {
@@ -551,52 +575,26 @@ void OccupancyMap::Impl::update_frontiers() {
   }
 }
 
-BackgroundDelta OccupancyMap::Impl::write_delta(const Eigen::Vector3f& camera_W, bool colour) {
+BackgroundDelta OccupancyMap::Impl::write_delta() {
   std::sort(groups.begin(), groups.end(),
             [](const DeltaGroup& a, const DeltaGroup& b) { return a.morton < b.morton; });
   DeltaWriter& w = delta_writer;
   w.reset(kBackgroundDeltaKind, version, 8, 10);
-  const LoCode lc(min_q, lo_step);
+  w.set_header(camera_header(delta_camera, delta_colour));
   BackgroundDelta out;
-  uint8_t buf[8];
-  // Coarse blocks and uniform cubes are absolute; kind 4 codes their range plus one and their
-  // meta byte with the observed bit flipped, so that free space ("never" hit, observed, weight 0)
-  // codes as zeros like its usual log-odds code.
-  auto put = [&](uint64_t morton, unsigned sub, const Voxel& v) {
-    serialise(v, lc, buf);
-    const uint16_t dist = uint16_t(v.dist + 1);
-    buf[2] = uint8_t(dist);
-    buf[3] = uint8_t(dist >> 8);
-    buf[7] ^= kObservedBit;  // and an observed meta byte of weight 0 as 0
-    w.add(morton << 10 | sub, buf);
-  };
-  RangeCoding rc;
-  rc.camera = camera_W;
-  rc.res = res;
-  rc.colour = colour;
-  rc.free_space_distance = config.free_space_distance;
-  rc.max_weight = config.colour_max_weight;
-  w.set_header(camera_header(camera_W, colour));
-  auto put_relative = [&](uint64_t morton, unsigned sub, const Voxel& v, const Voxel& old) {
-    const uint64_t key = morton << 10 | sub;
-    serialise_relative(v, old, lc, rc, key, buf);
-    w.add(key, buf);
-  };
   for (const DeltaGroup& g : groups) {
     out.voxels_changed += g.voxels;
     for (uint32_t i = g.begin; i < g.end; ++i) {
-      const DeltaEntry& e = entries[i];
-      if (e.sub >= 512) {
-        put_relative(g.morton, e.sub, e.v, e.old);
-      } else {
-        put(g.morton, e.sub, e.v);
-      }
+      uint8_t buf[8];
+      std::memcpy(buf, &cells[i].value, 8);
+      w.add(g.morton << 10 | cells[i].sub, buf);
     }
   }
   out.entries = w.entries();
   out.payload = w.finish();
   out.digest = fnv1a64_words(out.payload.data(), out.payload.size(), kFnv1a64Offset);
   groups.clear();
+  cells.clear();
   entries.clear();
   return out;
 }
@@ -625,6 +623,7 @@ BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& cent
                                                      float radius) {
   Impl& m = *impl_;
   ++m.version;
+  m.begin_delta(centre_W.allFinite() ? centre_W : Eigen::Vector3f::Zero(), false);
   if (radius > 0.0f && centre_W.allFinite()) {
     const Eigen::Vector3i v0 = m.voxel_key(centre_W - Eigen::Vector3f::Constant(radius));
     const Eigen::Vector3i v1 = m.voxel_key(centre_W + Eigen::Vector3f::Constant(radius));
@@ -662,7 +661,7 @@ BackgroundDelta OccupancyMap::initialise_free_sphere(const Eigen::Vector3f& cent
         }
   }
   m.update_frontiers();
-  return m.write_delta(centre_W.allFinite() ? centre_W : Eigen::Vector3f::Zero(), false);
+  return m.write_delta();
 }
 
 Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
@@ -691,9 +690,10 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   const Rgb8* rgb = frame.rgb.empty() ? nullptr : frame.rgb.data.data();
 
   ++m.version;
+  m.begin_delta(t_WC, rgb != nullptr);
   if (reach_max <= 0.0f) {
     m.update_frontiers();
-    return m.write_delta(t_WC, rgb != nullptr);
+    return m.write_delta();
   }
   Pyramid& pyr = m.pyramid;
   pyr.build(near, reach, W, H);
@@ -708,7 +708,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   if (m.bounded) box = box.intersection(m.bounds);
   if (box.isEmpty()) {
     m.update_frontiers();
-    return m.write_delta(t_WC, rgb != nullptr);
+    return m.write_delta();
   }
   constexpr int kRoot = 8;  // root nodes of 8^3 blocks
   auto floor_div = [](int a, int b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
@@ -1013,7 +1013,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         visit(visit, Eigen::Vector3i(rx, ry, rz) * kRoot, kRoot);
 
   m.update_frontiers();
-  return m.write_delta(t_WC, rgb != nullptr);
+  return m.write_delta();
 }
 
 Status OccupancyMap::apply_delta(std::span<const uint8_t> payload) {

@@ -196,16 +196,25 @@ class BlockHash {
 };
 static_assert(BlockHash::kNone == kNoBlock);
 
-// One changed cell recorded during an update. `sub` (the low 10 bits of a delta key) names the
-// cell of the block: 0 the coarse block, 1 + c one of the 8 cubes of 4^3 voxels, 16 + g one of
-// the 64 cubes of 2^3 voxels, 512 + i voxel i (cube origins: bit fields of c and g as x, y, z).
-// Cubes appear in deltas only, where every voxel of the cube takes the same new value.
+// A voxel of a fine block edited by an update: `sub` is 512 + its index (the low 10 bits of its
+// delta key), `v` its new value and `old` the value before. The edits of one block are turned
+// into its delta cells (DeltaCell) when the block is done.
 struct DeltaEntry {
   uint16_t sub;
   Voxel v;
-  Voxel old;  // the value before the update (voxel entries: the delta stores v relative to it)
+  Voxel old;
 };
-// A block's cells in the next delta, entries[begin, end): its coarse value alone, or a fine
+// One cell of the next delta: `sub` (the low 10 bits of its key) names the cell of the block: 0
+// the coarse block, 1 + c one of the 8 cubes of 4^3 voxels, 16 + g one of the 64 cubes of 2^3
+// voxels, 512 + i voxel i (cube origins: bit fields of c and g as x, y, z). Cubes appear in
+// deltas only, where every voxel of the cube takes the same new value. `value` holds its 8
+// bytes as the payload stores them (little endian), coded when the cell is made, while the
+// block is in cache.
+struct DeltaCell {
+  uint64_t value;
+  uint16_t sub;
+};
+// A block's cells in the next delta, cells[begin, end): its coarse value alone, or a fine
 // block's cells (cubes, then voxels, by increasing sub) covering its `voxels` changed voxels.
 struct DeltaGroup {
   uint64_t morton;
@@ -254,6 +263,23 @@ inline uint64_t layer_window(const Eigen::Vector3i& lo, const Eigen::Vector3i& h
   uint64_t window = 0;
   for (int y = lo.y(); y <= hi.y(); ++y) window |= row << (8 * y);
   return window;
+}
+
+// The 2^3 cubes holding a voxel of `voxels`, as bits: the cube of voxel (x, y, z) is x / 2 +
+// 4 (y / 2) + 16 (z / 2). A z layer's word holds rows of 8 bits (bit x + 8 y): per pair of
+// layers, each pair of rows and then each pair of bits is merged into its first, and those bits
+// (even x of even y) are packed into the pair's 16 cube bits.
+inline uint64_t touched_cubes2(const BlockMask& voxels) {
+  uint64_t touched = 0;
+  for (unsigned z2 = 0; z2 < 4; ++z2) {
+    const uint64_t w = voxels[2 * z2] | voxels[2 * z2 + 1];
+    uint64_t t = w | (w >> 8);
+    t = (t | (t >> 1)) & 0x0055005500550055ull;
+    t = (t | (t >> 1)) & 0x0033003300330033ull;  // within each byte: bits 0, 2, 4, 6 to 0-3
+    t = (t | (t >> 2)) & 0x000F000F000F000Full;
+    touched |= ((t | (t >> 12) | (t >> 24) | (t >> 36)) & 0xFFFFull) << (16 * z2);
+  }
+  return touched;
 }
 
 // The voxels of delta cell `sub` (>= 1): calls f(voxel index). Returns false for a bad sub.
@@ -344,6 +370,7 @@ struct OccupancyMap::Impl {
   using Block = occupancy_detail::Block;
   using BlockHash = occupancy_detail::BlockHash;
   using DeltaEntry = occupancy_detail::DeltaEntry;
+  using DeltaCell = occupancy_detail::DeltaCell;
   using DeltaGroup = occupancy_detail::DeltaGroup;
 
   explicit Impl(const OccupancyMapConfig& c);
@@ -376,8 +403,13 @@ struct OccupancyMap::Impl {
   std::vector<uint32_t> rgb_words;  // the frame's colours as r | g << 8 | b << 16
   occupancy_detail::Pyramid pyramid;
   DeltaWriter delta_writer{1, 0, 8};  // reset by write_delta
-  std::vector<DeltaEntry> entries;
+  std::vector<DeltaEntry> entries;    // the edits of the block being updated
+  std::vector<DeltaCell> cells;
   std::vector<DeltaGroup> groups;
+  // Where ranges are measured from, and whether the frame has colour (kind 4's coding and
+  // header): set by begin_delta before an update makes cells.
+  Eigen::Vector3f delta_camera = Eigen::Vector3f::Zero();
+  bool delta_colour = false;
   std::array<Voxel, occupancy_detail::kBlockVoxels> group_olds;  // push_fine_group's scratch
   std::vector<uint32_t> class_dirty;
 
@@ -454,9 +486,9 @@ struct OccupancyMap::Impl {
   void finish_fine_edit(uint32_t bi, bool was_fine, const Voxel& old, uint32_t entry_begin,
                         const MaskChange* masks = nullptr);
   void finish_coarse_edit(uint32_t bi, const Voxel& old);
-  // Adds the group of fine block bi's voxel entries entries[begin, end()), first grouped into
-  // its cells (write_delta), while the block's voxels are still in cache. `changed`: the
-  // entries' voxels as bits, if the caller has them.
+  // Adds the group of fine block bi's edits, the entries entries[begin, end()) (which it
+  // removes) or, with masks->old0, the voxels masks->changed: coded as its cells while the
+  // block's voxels are still in cache.
   void push_fine_group(uint64_t morton, uint32_t bi, uint32_t begin, const MaskChange* masks);
   void refresh_masks(uint32_t bi);
   // refresh_masks after the edits entries[begin, end) of block bi's fine voxels, from the
@@ -465,9 +497,14 @@ struct OccupancyMap::Impl {
   void update_masks(uint32_t bi, uint32_t begin, uint32_t end);
   void apply_mask_change(uint32_t bi, const MaskChange& c);
   void update_frontiers();
-  // The delta of the changes since the last one; `camera_W` is the position ranges were
-  // measured from and `colour` whether the frame had colour (kind 4's header).
-  BackgroundDelta write_delta(const Eigen::Vector3f& camera_W, bool colour);
+  // Starts the cells of an update: `camera_W` is the position ranges are measured from and
+  // `colour` whether the frame has colour.
+  void begin_delta(const Eigen::Vector3f& camera_W, bool colour) {
+    delta_camera = camera_W;
+    delta_colour = colour;
+  }
+  // The delta of the cells made since the last one.
+  BackgroundDelta write_delta();
   bool apply_update(Voxel& v, int16_t delta, uint16_t dist, const Rgb8* colour) const;
 };
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "pipeline/mapping/map_delta.hpp"
 #include "pipeline/mapping/occupancy_internal.hpp"
@@ -534,6 +535,36 @@ TEST(OccupancyMap, MarchVisitsContiguousCellsMatchingPointQueries) {
   }
   EXPECT_GT(coarse, 100);
   EXPECT_GT(fine, 100);
+}
+
+TEST(OccupancyMap, TouchedCubesAreThoseHoldingAVoxel) {
+  // The packed bit arithmetic against the cube of every voxel, for single voxels (each cube
+  // from each of its eight corners) and random masks from sparse to full.
+  std::mt19937_64 rng(5);
+  auto plain = [](const BlockMask& m) {
+    uint64_t t = 0;
+    for (int i = 0; i < 512; ++i)
+      if ((m[size_t(i >> 6)] >> (i & 63)) & 1) {
+        const int x = i & 7, y = (i >> 3) & 7, z = i >> 6;
+        t |= uint64_t(1) << (x / 2 + 4 * (y / 2) + 16 * (z / 2));
+      }
+    return t;
+  };
+  for (int i = 0; i < 512; ++i) {
+    BlockMask m = kMaskNone;
+    m[size_t(i >> 6)] = uint64_t(1) << (i & 63);
+    ASSERT_EQ(occupancy_detail::touched_cubes2(m), plain(m)) << "voxel " << i;
+  }
+  for (int trial = 0; trial < 2000; ++trial) {
+    BlockMask m;
+    for (uint64_t& w : m) {
+      w = rng();
+      for (int k = 0; k < trial % 6; ++k) w &= rng();
+    }
+    ASSERT_EQ(occupancy_detail::touched_cubes2(m), plain(m)) << "trial " << trial;
+  }
+  EXPECT_EQ(occupancy_detail::touched_cubes2(kMaskNone), 0u);
+  EXPECT_EQ(occupancy_detail::touched_cubes2(kMaskAll), ~0ull);
 }
 
 TEST(OccupancyMap, WeightedMarchIsTheMarchSumBitForBit) {
