@@ -602,6 +602,21 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
 // ---------------------------------------------------------------------------------------------
 
 namespace {
+// The 8 corners of an octree node, one per lane (integrate's visit): corner c adds the node's x
+// edge when c & 1, its y edge when c & 2 and its z edge when c & 4, and 0 otherwise, in that
+// order, as one corner at a time would.
+typedef float Corners8 __attribute__((vector_size(32)));
+typedef int32_t CornerMask8 __attribute__((vector_size(32)));
+constexpr CornerMask8 kCornerX = {0, -1, 0, -1, 0, -1, 0, -1};
+constexpr CornerMask8 kCornerY = {0, 0, -1, -1, 0, 0, -1, -1};
+constexpr CornerMask8 kCornerZ = {0, 0, 0, 0, -1, -1, -1, -1};
+// (Out through a reference: a 32-byte vector returned by value would depend on AVX's ABI.)
+inline void node_corners(float origin, float ex, float ey, float ez, Corners8& out) {
+  const Corners8 zero{};
+  out = (((zero + origin) + (kCornerX ? zero + ex : zero)) + (kCornerY ? zero + ey : zero)) +
+        (kCornerZ ? zero + ez : zero);
+}
+
 // The per-pixel limits of integrate for the depths d[0, n) (depth_limits), as near[i] and
 // reach[i] (the largest z updated: far for a valid reading, else near); returns the largest
 // reach.
@@ -920,33 +935,40 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     }
     const Eigen::Vector3f c0 = R_CW * lo_W + t_CW;
     const Eigen::Vector3f ex = R_CW.col(0) * ext, ey = R_CW.col(1) * ext, ez = R_CW.col(2) * ext;
-    float zmin = 1e30f, zmax = -1e30f, umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f;
+    // The node's 8 corners c (x + ex if c & 1, + ey if c & 2, + ez if c & 4, added in that
+    // order) in the lanes of one vector: the same operations on each as one corner at a time.
     // The largest value over the corners of each side plane of the image's frustum, widened by
     // 1.5 pixels (u > -2, u < W + 1, likewise v): all corners on the outer side of one of them,
     // and so every voxel centre, which lie between them, projects outside the image. This is
     // what drops the nodes that straddle the camera plane beside the view, which have no pixel
     // rectangle.
+    Corners8 px, py, pz;
+    node_corners(c0.x(), ex.x(), ey.x(), ez.x(), px);
+    node_corners(c0.y(), ex.y(), ey.y(), ez.y(), py);
+    node_corners(c0.z(), ex.z(), ey.z(), ez.z(), pz);
+    const Corners8 sl = fx * px + (cx + 2.0f) * pz;
+    const Corners8 sr = -fx * px + (float(W) + 1.0f - cx) * pz;
+    const Corners8 st = fy * py + (cy + 2.0f) * pz;
+    const Corners8 sb = -fy * py + (float(H) + 1.0f - cy) * pz;
+    const Corners8 pu = fx * px / pz + cx, pv = fy * py / pz + cy;
+    float zmin = 1e30f, zmax = -1e30f, umin = 1e30f, umax = -1e30f, vmin = 1e30f, vmax = -1e30f;
     float side_l = -1e30f, side_r = -1e30f, side_t = -1e30f, side_b = -1e30f;
     bool straddles = false;
     for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3f p = c0 + ((c & 1) ? ex : Eigen::Vector3f::Zero()) +
-                                ((c & 2) ? ey : Eigen::Vector3f::Zero()) +
-                                ((c & 4) ? ez : Eigen::Vector3f::Zero());
-      zmin = std::min(zmin, p.z());
-      zmax = std::max(zmax, p.z());
-      side_l = std::max(side_l, fx * p.x() + (cx + 2.0f) * p.z());
-      side_r = std::max(side_r, -fx * p.x() + (float(W) + 1.0f - cx) * p.z());
-      side_t = std::max(side_t, fy * p.y() + (cy + 2.0f) * p.z());
-      side_b = std::max(side_b, -fy * p.y() + (float(H) + 1.0f - cy) * p.z());
-      if (p.z() <= 1e-4f) {
+      zmin = std::min(zmin, pz[c]);
+      zmax = std::max(zmax, pz[c]);
+      side_l = std::max(side_l, sl[c]);
+      side_r = std::max(side_r, sr[c]);
+      side_t = std::max(side_t, st[c]);
+      side_b = std::max(side_b, sb[c]);
+      if (pz[c] <= 1e-4f) {
         straddles = true;
         continue;
       }
-      const float u = fx * p.x() / p.z() + cx, v = fy * p.y() / p.z() + cy;
-      umin = std::min(umin, u);
-      umax = std::max(umax, u);
-      vmin = std::min(vmin, v);
-      vmax = std::max(vmax, v);
+      umin = std::min(umin, pu[c]);
+      umax = std::max(umax, pu[c]);
+      vmin = std::min(vmin, pv[c]);
+      vmax = std::max(vmax, pv[c]);
     }
     if (zmax <= 1e-4f) return;     // wholly behind the camera
     if (zmin > reach_max) return;  // beyond every measurement
