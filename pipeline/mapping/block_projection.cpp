@@ -130,6 +130,14 @@ void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
   narrow::background_update(q, base, out);
 }
 
+void code_background_cells(const BackgroundCellQuery& q, uint64_t* cells) {
+#if SEMEXP_WIDE_PROJECTION
+  if (lanes_in_use() == 16) return avx512::background_cells(q, cells);
+  if (lanes_in_use() == 8) return avx2::background_cells(q, cells);
+#endif
+  narrow::background_cells(q, cells);
+}
+
 }  // namespace semexp::pipeline
 
 namespace semexp::pipeline {

@@ -151,6 +151,33 @@ struct BackgroundBlockUpdate {
 void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
                              BackgroundBlockUpdate& out);
 
+// The background map's delta coding of voxel cells (OccupancyMap's kind 4): for each of the
+// `count` voxels i = index[k] of a block, cell k's 8 bytes from the voxel's new value now[i] and
+// its old value old[i] (the 8-byte voxels of update_background_block). With code(v) =
+// (v.log-odds - min_q) / lo_step (exact: every stored log-odds is min_q plus a multiple of the
+// step) and change = code(now) - code(old) as 16 bits:
+//  - bytes 0-1: zigzag16(change);
+//  - bytes 2-3: zigzag16(now.range - reference), where the reference is old.range when change
+//    < 0, else the smaller of old.range and quantise_dist(|c - camera|) (c the voxel's centre,
+//    (origin + (i & 7, (i >> 3) & 7, i >> 6) + 0.5) res, the norm summed as x^2 + (y^2 + z^2));
+//  - bytes 4-6: zigzag8 of the change of r, g and b;
+//  - byte 7: zigzag8(now.weight - old.weight - step), step 1 when `colour`, the voxel was hit
+//    (change > 0, or change == 0 without free_space_distance) and old.weight < max_weight.
+// zigzag maps a difference d (modulo 2^16 or 2^8, as signed) to 2 d or -2 d - 1.
+struct BackgroundCellQuery {
+  const void* now;  // 512 voxels
+  const void* old;  // 512 voxels
+  const uint16_t* index;
+  int count;  // 0 to 512
+  int32_t origin[3];
+  float camera[3];
+  float res;
+  int16_t min_q, lo_step;
+  bool colour, free_space_distance;
+  int max_weight;
+};
+void code_background_cells(const BackgroundCellQuery& q, uint64_t* cells);
+
 // Object mask rendering: each square [x0, x1] x [y0, y1] (inside the image, non-empty) takes
 // the pixels where z < zbuf, or z == zbuf and id < ids (nearest wins, equal depth the lower id:
 // so the order of the squares does not matter), writing z and id there.

@@ -527,3 +527,52 @@ void splat(const PixelSquare* squares, size_t count, float* zbuf, uint32_t* ids,
     }
   }
 }
+
+// zigzag of the low `bits` bits of each lane as a signed number (bits 8 or 16), in those bits.
+template <int Bits>
+inline I zigzag_lanes(I d) {
+  const I s = (d << (32 - Bits)) >> (32 - Bits);  // sign-extended
+  return ((s << 1) ^ (s >> (Bits - 1))) & ((1 << Bits) - 1);
+}
+
+void background_cells(const BackgroundCellQuery& q, uint64_t* cells) {
+  // The indices padded to whole vectors with voxel 0 (its cells are computed and dropped).
+  alignas(64) int32_t index[kProjectedVoxels + LANES];
+  for (int k = 0; k < q.count; ++k) index[k] = q.index[k];
+  for (int k = q.count; k < q.count + LANES; ++k) index[k] = 0;
+  const auto* now = static_cast<const uint8_t*>(q.now);
+  const auto* old = static_cast<const uint8_t*>(q.old);
+  const F step = F{} + float(q.lo_step);
+  const int32_t wmax = q.max_weight;
+  for (int k = 0; k < q.count; k += LANES) {
+    const I i = load_i(index + k);
+    const I at = i * 8;
+    const I a0 = gather_words(now, at), a1 = gather_words(now, at + 4);
+    const I b0 = gather_words(old, at), b1 = gather_words(old, at + 4);
+    // Log-odds codes: the division of an integer below 2^16 by one is exact once truncated.
+    const I na = ((a0 << 16) >> 16) - int32_t(q.min_q), nb = ((b0 << 16) >> 16) - int32_t(q.min_q);
+    const I ca = __builtin_convertvector(__builtin_convertvector(na, F) / step, I);
+    const I cb = __builtin_convertvector(__builtin_convertvector(nb, F) / step, I);
+    const I change = (ca - cb) & 0xFFFF;
+    const I c = (change << 16) >> 16;  // as signed
+    const I dist_a = (a0 >> 16) & 0xFFFF, dist_b = (b0 >> 16) & 0xFFFF;
+    // The voxel centre's range from the camera, as quantise_dist rounds it.
+    const F x = (__builtin_convertvector((i & 7) + q.origin[0], F) + 0.5f) * q.res - q.camera[0];
+    const F y =
+        (__builtin_convertvector(((i >> 3) & 7) + q.origin[1], F) + 0.5f) * q.res - q.camera[1];
+    const F z = (__builtin_convertvector((i >> 6) + q.origin[2], F) + 0.5f) * q.res - q.camera[2];
+    const F cm = sqrt_lanes(x * x + (y * y + z * z)) * 100.0f + 0.5f;
+    const I range = cm >= 65534.0f ? I{} + 65534 : __builtin_convertvector(cm, I);
+    const I ref = c >= 0 ? (range < dist_b ? range : dist_b) : dist_b;
+    const I word0 = zigzag_lanes<16>(change) | zigzag_lanes<16>(dist_a - ref) << 16;
+    const I wa = (a1 >> 24) & 0x7F, wb = (b1 >> 24) & 0x7F;
+    const I hit = (c > 0) | ((c == 0) & (q.free_space_distance ? I{} : I{} - 1));
+    const I step_w = q.colour ? (hit & (wb < wmax)) & 1 : I{};
+    I word1 = zigzag_lanes<8>(wa - wb - step_w) << 24;
+    for (int byte = 0; byte < 3; ++byte)
+      word1 |= zigzag_lanes<8>((a1 >> (8 * byte)) - (b1 >> (8 * byte))) << (8 * byte);
+    const int n = std::min(LANES, q.count - k);
+    for (int l = 0; l < n; ++l)
+      cells[k + l] = uint64_t(uint32_t(word0[l])) | uint64_t(uint32_t(word1[l])) << 32;
+  }
+}

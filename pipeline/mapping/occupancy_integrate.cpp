@@ -49,16 +49,9 @@ void serialise(const Voxel& v, const LoCode& lc, uint8_t out[8]) {
   out[7] = v.meta;
 }
 // A voxel entry: every field as its signed difference to the old value (modulo the field's
-// width), zigzag-coded so that small changes of either sign have small codes and high bytes 0.
-uint16_t zigzag16(uint16_t d) {
-  const int16_t s = int16_t(d);
-  return uint16_t((uint16_t(s) << 1) ^ uint16_t(s >> 15));
-}
+// width), zigzag-coded so that small changes of either sign have small codes and high bytes 0
+// (code_background_cells, block_projection.hpp, codes them; these decode).
 uint16_t unzigzag16(uint16_t z) { return uint16_t((z >> 1) ^ uint16_t(-(z & 1))); }
-uint8_t zigzag8(uint8_t d) {
-  const int8_t s = int8_t(d);
-  return uint8_t((uint8_t(s) << 1) ^ uint8_t(s >> 7));
-}
 uint8_t unzigzag8(uint8_t z) { return uint8_t((z >> 1) ^ uint8_t(-(z & 1))); }
 
 // The reference a voxel entry's range is coded against.
@@ -112,25 +105,6 @@ struct RangeCoding {
   }
 };
 
-// A voxel entry (`key`) relative to the voxel's old value.
-void serialise_relative(const Voxel& v, const Voxel& old, const LoCode& lc, RangeCoding& rc,
-                        uint64_t key, uint8_t out[8]) {
-  uint8_t a[8], b[8];
-  serialise(v, lc, a);
-  serialise(old, lc, b);
-  const uint16_t change = uint16_t((a[0] | a[1] << 8) - (b[0] | b[1] << 8));
-  const uint16_t code = zigzag16(change);
-  const uint16_t dist = zigzag16(uint16_t(v.dist - rc.reference(old, change, key)));
-  rc.seen(v.dist);
-  out[0] = uint8_t(code);
-  out[1] = uint8_t(code >> 8);
-  out[2] = uint8_t(dist);
-  out[3] = uint8_t(dist >> 8);
-  for (int i = 4; i < 7; ++i) out[i] = zigzag8(uint8_t(a[i] - b[i]));
-  // Every updated voxel is observed (kind 3 on): the meta byte carries the weight change alone,
-  // so a voxel seen for the first time codes like one seen again.
-  out[7] = zigzag8(uint8_t(v.weight() - old.weight() - rc.weight_step(old, change)));
-}
 // The inverse, given the old value; for kind 2 the meta byte is the difference of the whole
 // byte.
 void add_relative(const uint8_t in[8], const Voxel& old, const LoCode& lc, RangeCoding& rc,
@@ -177,25 +151,6 @@ uint64_t absolute_cell(const Voxel& v, const LoCode& lc) {
   std::memcpy(&w, buf, 8);
   return w;
 }
-// The coding of voxel cells relative to their old values, for the map's update in progress.
-RangeCoding write_coding(const OccupancyMap::Impl& m) {
-  RangeCoding rc;
-  rc.camera = m.delta_camera;
-  rc.res = m.res;
-  rc.colour = m.delta_colour;
-  rc.free_space_distance = m.config.free_space_distance;
-  rc.max_weight = m.config.colour_max_weight;
-  return rc;
-}
-uint64_t relative_cell(const Voxel& v, const Voxel& old, const LoCode& lc, RangeCoding& rc,
-                       uint64_t key) {
-  uint8_t buf[8];
-  serialise_relative(v, old, lc, rc, key, buf);
-  uint64_t w;
-  std::memcpy(&w, buf, 8);
-  return w;
-}
-
 // Returns false when the log-odds code is outside [min_q, max_q].
 bool deserialise(const uint8_t in[8], int16_t min_q, int16_t max_q, int16_t step, Voxel& v) {
   const int lo = int(min_q) + int(uint16_t(in[0] | in[1] << 8)) * int(step);
@@ -479,7 +434,6 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
     entries.resize(begin);
   }
   const LoCode lc(min_q, lo_step);
-  RangeCoding rc = write_coding(*this);
   const uint32_t first = uint32_t(cells.size());
   const uint64_t touched2 = touched_cubes2(changed);
   const Voxel* v = fine(blocks[bi]);
@@ -528,12 +482,30 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
     mark_cube(2, int(gi & 3) * 2, int((gi >> 2) & 3) * 2, int((gi >> 4) & 3) * 2);
     cells.push_back({absolute_cell(v[cube_first(gi)], lc), uint16_t(16 + gi)});
   }
-  for (size_t word = 0; word < changed.size(); ++word) {
-    for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1) {
-      const unsigned i = unsigned(word * 64) + unsigned(__builtin_ctzll(m));
-      const uint16_t sub = uint16_t(512 + i);
-      cells.push_back({relative_cell(v[i], olds[i], lc, rc, morton << 10 | sub), sub});
-    }
+  // The voxels left, coded relative to their old values in the lanes of the cell kernel.
+  std::array<uint16_t, kBlockVoxels> index;
+  int count = 0;
+  for (size_t word = 0; word < changed.size(); ++word)
+    for (uint64_t m = changed[word] & ~done[word]; m; m &= m - 1)
+      index[size_t(count++)] = uint16_t(word * 64 + size_t(__builtin_ctzll(m)));
+  if (count > 0) {
+    const Eigen::Vector3i origin = blocks[bi].key * kBlockSide;
+    const BackgroundCellQuery q{.now = v,
+                                .old = olds.data(),
+                                .index = index.data(),
+                                .count = count,
+                                .origin = {origin.x(), origin.y(), origin.z()},
+                                .camera = {delta_camera.x(), delta_camera.y(), delta_camera.z()},
+                                .res = res,
+                                .min_q = min_q,
+                                .lo_step = lo_step,
+                                .colour = delta_colour,
+                                .free_space_distance = config.free_space_distance,
+                                .max_weight = config.colour_max_weight};
+    std::array<uint64_t, kBlockVoxels>& coded = group_cells;
+    code_background_cells(q, coded.data());
+    for (int k = 0; k < count; ++k)
+      cells.push_back({coded[size_t(k)], uint16_t(512 + index[size_t(k)])});
   }
   groups.push_back({morton, bi, first, uint32_t(cells.size()), n_changed});
 }

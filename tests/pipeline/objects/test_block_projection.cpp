@@ -500,5 +500,103 @@ TEST(BlockProjection, EverySplatBuildMatchesThePlainReference) {
   }
 }
 
+// The cell coding of the background delta, as the header states it, one voxel at a time.
+uint64_t reference_cell(const BackgroundCellQuery& q, int i) {
+  BackgroundVoxel a, b;
+  std::memcpy(&a, static_cast<const uint8_t*>(q.now) + 8 * i, 8);
+  std::memcpy(&b, static_cast<const uint8_t*>(q.old) + 8 * i, 8);
+  auto code = [&](int16_t lo) { return (int(lo) - int(q.min_q)) / int(q.lo_step); };
+  auto zigzag16 = [](int d) {
+    const int s = int16_t(uint16_t(d));
+    return uint64_t(uint16_t(s >= 0 ? 2 * s : -2 * s - 1));
+  };
+  auto zigzag8 = [](int d) {
+    const int s = int8_t(uint8_t(d));
+    return uint64_t(uint8_t(s >= 0 ? 2 * s : -2 * s - 1));
+  };
+  const int change = int16_t(uint16_t(code(a.lo) - code(b.lo)));
+  int ref = b.dist;
+  if (change >= 0) {
+    const Eigen::Vector3f c =
+        (Eigen::Vector3f(float(q.origin[0] + (i & 7)), float(q.origin[1] + ((i >> 3) & 7)),
+                         float(q.origin[2] + (i >> 6))) +
+         Eigen::Vector3f::Constant(0.5f)) *
+        q.res;
+    const float cm =
+        (c - Eigen::Vector3f(q.camera[0], q.camera[1], q.camera[2])).norm() * 100.0f + 0.5f;
+    ref = std::min(ref, cm >= 65534.0f ? 65534 : int(cm));
+  }
+  const int wa = a.meta & 0x7f, wb = b.meta & 0x7f;
+  const bool hit = change > 0 || (change == 0 && !q.free_space_distance);
+  const int step = q.colour && hit && wb < q.max_weight ? 1 : 0;
+  return zigzag16(change) | zigzag16(int(a.dist) - ref) << 16 | zigzag8(a.r - b.r) << 32 |
+         zigzag8(a.g - b.g) << 40 | zigzag8(a.b - b.b) << 48 | zigzag8(wa - wb - step) << 56;
+}
+
+TEST(BlockProjection, EveryBackgroundCellBuildMatchesThePlainReference) {
+  std::mt19937 rng(23);
+  std::uniform_int_distribution<int> byte(0, 255);
+  const int16_t min_q = -2000, max_q = 3500, step = 50;
+  size_t negative = 0, saturated = 0, stepped = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    // Log-odds on the step grid between the clamps; ranges of every size, "never" among them;
+    // weights up to the cap and beyond it; colours at random.
+    std::vector<BackgroundVoxel> now(512), old(512);
+    for (int i = 0; i < 512; ++i) {
+      for (BackgroundVoxel* v : {&now[size_t(i)], &old[size_t(i)]}) {
+        v->lo = int16_t(min_q + step * int(rng() % uint32_t((max_q - min_q) / step + 1)));
+        const uint32_t kind = rng() % 4;
+        v->dist = kind == 0   ? uint16_t(65535)
+                  : kind == 1 ? uint16_t(rng() % 65536)
+                              : uint16_t(rng() % 600);
+        v->r = uint8_t(byte(rng));
+        v->g = uint8_t(byte(rng));
+        v->b = uint8_t(byte(rng));
+        v->meta = uint8_t(0x80 | (rng() % 40));
+      }
+      if (rng() % 3 == 0) now[size_t(i)].lo = old[size_t(i)].lo;  // unchanged code
+    }
+    BackgroundCellQuery q{};
+    q.now = now.data();
+    q.old = old.data();
+    std::vector<uint16_t> index;
+    for (int i = 0; i < 512; ++i)
+      if (trial % 7 == 0 || rng() % 4 == 0) index.push_back(uint16_t(i));
+    if (trial % 11 == 0) index.resize(rng() % 20);  // short and empty lists
+    q.index = index.data();
+    q.count = int(index.size());
+    // Blocks near the origin and far away (ranges past the 655 m the code saturates at).
+    const int far = trial % 5 == 0 ? 20000 : 40;
+    for (int a = 0; a < 3; ++a) {
+      q.origin[a] = 8 * (int(rng() % uint32_t(2 * far)) - far);
+      q.camera[a] = 3.0f * (float(rng() % 1000) / 500.0f - 1.0f);
+    }
+    q.res = trial % 3 == 0 ? 0.04f : 0.05f + 0.001f * float(trial % 17);
+    q.min_q = min_q;
+    q.lo_step = step;
+    q.colour = trial % 2 == 0;
+    q.free_space_distance = trial % 4 < 2;
+    q.max_weight = int(rng() % 40);
+    std::vector<uint64_t> expected(index.size());
+    for (size_t k = 0; k < index.size(); ++k) {
+      expected[k] = reference_cell(q, index[k]);
+      negative += int16_t(uint16_t(expected[k] & 0xffff)) & 1;
+      saturated += uint16_t(expected[k] >> 16) != 0 && q.origin[0] > 8 * 10000;
+      stepped += q.colour && ((expected[k] >> 56) & 1);
+    }
+    for (int lanes : available_lanes()) {
+      Lanes use(lanes);
+      std::vector<uint64_t> got(index.size() + 1, 0x5555555555555555ull);
+      code_background_cells(q, got.data());
+      for (size_t k = 0; k < index.size(); ++k)
+        ASSERT_EQ(got[k], expected[k]) << lanes << " lanes, trial " << trial << ", cell " << k;
+      EXPECT_EQ(got[index.size()], 0x5555555555555555ull) << "written past the cells";
+    }
+  }
+  EXPECT_GT(negative, 1000u);
+  EXPECT_GT(saturated, 100u);
+  EXPECT_GT(stepped, 100u);
+}
+
 }  // namespace
 }  // namespace semexp::pipeline
