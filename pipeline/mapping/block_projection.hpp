@@ -152,8 +152,9 @@ void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
                              BackgroundBlockUpdate& out);
 
 // The background map's delta coding of voxel cells (OccupancyMap's kind 4): for each of the
-// `count` voxels i = index[k] of a block, cell k's 8 bytes from the voxel's new value now[i] and
-// its old value old[i] (the 8-byte voxels of update_background_block). With code(v) =
+// `count` voxels i = index[k] of a block, cell k's 8 bytes from the voxel's new value now[i] (the
+// 8-byte voxels of update_background_block) and its old value, bytes 0-3 old0[i] and bytes 4-7
+// old1[i] (as update_background_block gives them). With code(v) =
 // (v.log-odds - min_q) / lo_step (exact: every stored log-odds is min_q plus a multiple of the
 // step) and change = code(now) - code(old) as 16 bits:
 //  - bytes 0-1: zigzag16(change);
@@ -165,8 +166,8 @@ void update_background_block(const BackgroundBlockUpdateQuery& q, void* voxels,
 //    (change > 0, or change == 0 without free_space_distance) and old.weight < max_weight.
 // zigzag maps a difference d (modulo 2^16 or 2^8, as signed) to 2 d or -2 d - 1.
 struct BackgroundCellQuery {
-  const void* now;  // 512 voxels
-  const void* old;  // 512 voxels
+  const void* now;              // 512 voxels
+  const uint32_t *old0, *old1;  // 512 words each
   const uint16_t* index;
   int count;  // 0 to 512
   int32_t origin[3];

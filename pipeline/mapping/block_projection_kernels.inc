@@ -541,14 +541,15 @@ void background_cells(const BackgroundCellQuery& q, uint64_t* cells) {
   for (int k = 0; k < q.count; ++k) index[k] = q.index[k];
   for (int k = q.count; k < q.count + LANES; ++k) index[k] = 0;
   const auto* now = static_cast<const uint8_t*>(q.now);
-  const auto* old = static_cast<const uint8_t*>(q.old);
+  const auto* old0 = reinterpret_cast<const uint8_t*>(q.old0);
+  const auto* old1 = reinterpret_cast<const uint8_t*>(q.old1);
   const F step = F{} + float(q.lo_step);
   const int32_t wmax = q.max_weight;
   for (int k = 0; k < q.count; k += LANES) {
     const I i = load_i(index + k);
     const I at = i * 8;
     const I a0 = gather_words(now, at), a1 = gather_words(now, at + 4);
-    const I b0 = gather_words(old, at), b1 = gather_words(old, at + 4);
+    const I b0 = gather_words(old0, i * 4), b1 = gather_words(old1, i * 4);
     // Log-odds codes: the division of an integer below 2^16 by one is exact once truncated.
     const I na = ((a0 << 16) >> 16) - int32_t(q.min_q), nb = ((b0 << 16) >> 16) - int32_t(q.min_q);
     const I ca = __builtin_convertvector(__builtin_convertvector(na, F) / step, I);

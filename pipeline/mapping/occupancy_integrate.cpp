@@ -409,29 +409,28 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
   // surface is uniform and becomes a few entries instead of hundreds. Only cubes holding a
   // changed voxel are examined.
   BlockMask changed{}, done{};
-  std::array<Voxel, kBlockVoxels>& olds = group_olds;
+  // The changed voxels' old values as two words each (bytes 0-3 and 4-7), by voxel index: the
+  // block update's own, or from the entries.
+  const uint32_t* old0 = masks ? masks->old0 : nullptr;
+  const uint32_t* old1 = masks ? masks->old1 : nullptr;
   uint32_t n_changed = 0;
   if (masks) changed = masks->changed;
-  if (masks && masks->old0) {
-    // No entries: the old values from the block update's words.
-    for (size_t word = 0; word < changed.size(); ++word) {
-      n_changed += uint32_t(std::popcount(changed[word]));
-      for (uint64_t m = changed[word]; m; m &= m - 1) {
-        const size_t i = word * 64 + size_t(__builtin_ctzll(m));
-        const uint32_t w0 = masks->old0[i], w1 = masks->old1[i];
-        olds[i] = Voxel{int16_t(uint16_t(w0)), uint16_t(w0 >> 16),
-                        Rgb8{uint8_t(w1), uint8_t(w1 >> 8), uint8_t(w1 >> 16)}, uint8_t(w1 >> 24)};
-      }
-    }
+  if (old0) {
+    for (uint64_t w : changed) n_changed += uint32_t(std::popcount(w));
   } else {
     const uint32_t end = uint32_t(entries.size());
     n_changed = end - begin;
     for (uint32_t i = begin; i < end; ++i) {
       const unsigned vi = entries[i].sub - 512u;
       if (!masks) changed[vi >> 6] |= uint64_t(1) << (vi & 63);
-      olds[vi] = entries[i].old;
+      uint32_t w[2];
+      std::memcpy(w, &entries[i].old, 8);
+      group_old0[vi] = w[0];
+      group_old1[vi] = w[1];
     }
     entries.resize(begin);
+    old0 = group_old0.data();
+    old1 = group_old1.data();
   }
   const LoCode lc(min_q, lo_step);
   const uint32_t first = uint32_t(cells.size());
@@ -491,7 +490,8 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
   if (count > 0) {
     const Eigen::Vector3i origin = blocks[bi].key * kBlockSide;
     const BackgroundCellQuery q{.now = v,
-                                .old = olds.data(),
+                                .old0 = old0,
+                                .old1 = old1,
                                 .index = index.data(),
                                 .count = count,
                                 .origin = {origin.x(), origin.y(), origin.z()},

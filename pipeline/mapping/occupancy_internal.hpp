@@ -410,8 +410,9 @@ struct OccupancyMap::Impl {
   // header): set by begin_delta before an update makes cells.
   Eigen::Vector3f delta_camera = Eigen::Vector3f::Zero();
   bool delta_colour = false;
-  // push_fine_group's scratch: the old values of a block's voxels, and its coded voxel cells.
-  std::array<Voxel, occupancy_detail::kBlockVoxels> group_olds;
+  // push_fine_group's scratch: the old values of a block's voxels as two words each, and its
+  // coded voxel cells.
+  std::array<uint32_t, occupancy_detail::kBlockVoxels> group_old0, group_old1;
   std::array<uint64_t, occupancy_detail::kBlockVoxels> group_cells;
   std::vector<uint32_t> class_dirty;
 

@@ -504,7 +504,8 @@ TEST(BlockProjection, EverySplatBuildMatchesThePlainReference) {
 uint64_t reference_cell(const BackgroundCellQuery& q, int i) {
   BackgroundVoxel a, b;
   std::memcpy(&a, static_cast<const uint8_t*>(q.now) + 8 * i, 8);
-  std::memcpy(&b, static_cast<const uint8_t*>(q.old) + 8 * i, 8);
+  std::memcpy(&b, &q.old0[i], 4);
+  std::memcpy(reinterpret_cast<uint8_t*>(&b) + 4, &q.old1[i], 4);
   auto code = [&](int16_t lo) { return (int(lo) - int(q.min_q)) / int(q.lo_step); };
   auto zigzag16 = [](int d) {
     const int s = int16_t(uint16_t(d));
@@ -558,7 +559,13 @@ TEST(BlockProjection, EveryBackgroundCellBuildMatchesThePlainReference) {
     }
     BackgroundCellQuery q{};
     q.now = now.data();
-    q.old = old.data();
+    std::vector<uint32_t> old0(512), old1(512);
+    for (int i = 0; i < 512; ++i) {
+      std::memcpy(&old0[size_t(i)], &old[size_t(i)], 4);
+      std::memcpy(&old1[size_t(i)], reinterpret_cast<const uint8_t*>(&old[size_t(i)]) + 4, 4);
+    }
+    q.old0 = old0.data();
+    q.old1 = old1.data();
     std::vector<uint16_t> index;
     for (int i = 0; i < 512; ++i)
       if (trial % 7 == 0 || rng() % 4 == 0) index.push_back(uint16_t(i));
