@@ -85,6 +85,13 @@ void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   values_used_ += value_size_;
 }
 
+void DeltaWriter::make_room(size_t entries) {
+  if (lows_.size() - lows_used_ < 10 * entries)
+    lows_.resize(std::max(2 * lows_.size(), lows_used_ + 10 * entries));
+  if (values_.size() - values_used_ < entries * value_size_)
+    values_.resize(std::max(2 * values_.size(), values_used_ + entries * value_size_));
+}
+
 void DeltaWriter::grow() {
   // Room for one more varint and value, doubling: the buffers keep their memory across payloads.
   if (lows_.size() - lows_used_ < 10) lows_.resize(std::max<size_t>(2 * lows_.size(), 1024));

@@ -16,7 +16,9 @@
 //   (high-part gap, entry count), per entry the low part (first of a group: absolute; then gap to
 //   the previous), count * value_size value bytes as planes.
 
+#include <cassert>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <utility>
 #include <vector>
@@ -38,6 +40,12 @@ class DeltaWriter {
   void reset(uint32_t kind, uint64_t sequence, uint32_t value_size, uint32_t group_shift = 0);
   // Keys must be strictly increasing (asserted); `value` points to value_size bytes.
   void add(uint64_t key, const uint8_t* value);
+  // Adds n entries whose keys share the high part `hi` (key >> group_shift, group_shift > 0),
+  // with low parts low(k), strictly increasing and above the last key's as for add(), and the
+  // 8-byte values value(k) (little endian; value_size 8), k in [0, n): the run's room is made
+  // once.
+  template <typename Low, typename Value>
+  void add_run(uint64_t hi, size_t n, Low&& low, Value&& value);
   size_t entries() const { return count_; }
   // Bytes of a kind-specific header (1 to 1024 bytes; format 2), or none (format 1).
   void set_header(std::vector<uint8_t> header) { header_ = std::move(header); }
@@ -51,6 +59,7 @@ class DeltaWriter {
   uint32_t group_shift_ = 0;
   uint64_t low_mask_ = 0;
   void grow();
+  void make_room(size_t entries);  // for that many more entries of any key
   size_t count_ = 0;
   uint64_t last_key_ = 0;
   std::vector<std::pair<uint64_t, uint64_t>> groups_;  // (high part, entry count)
@@ -60,6 +69,35 @@ class DeltaWriter {
   size_t values_used_ = 0;
   std::vector<uint8_t> header_;
 };
+
+template <typename Low, typename Value>
+void DeltaWriter::add_run(uint64_t hi, size_t n, Low&& low, Value&& value) {
+  assert(value_size_ == 8 && group_shift_ > 0 && (hi >> (64 - group_shift_)) == 0);
+  if (n == 0) return;
+  make_room(n);
+  const bool continues = count_ > 0 && groups_.back().first == hi;
+  assert(count_ == 0 || hi >= groups_.back().first);
+  uint64_t prev = continues ? (last_key_ & low_mask_) : 0;
+  if (continues)
+    groups_.back().second += n;
+  else
+    groups_.emplace_back(hi, n);
+  uint8_t* lp = lows_.data() + lows_used_;
+  uint8_t* vp = values_.data() + values_used_;
+  for (size_t k = 0; k < n; ++k) {
+    const uint64_t lo = low(k);
+    assert(lo <= low_mask_ && ((k == 0 && !continues) || lo > prev));
+    lp = write_varint(lp, (k == 0 && !continues) ? lo : lo - prev);
+    prev = lo;
+    const uint64_t v = value(k);
+    std::memcpy(vp, &v, 8);
+    vp += 8;
+  }
+  lows_used_ = size_t(lp - lows_.data());
+  values_used_ = size_t(vp - values_.data());
+  count_ += n;
+  last_key_ = hi << group_shift_ | prev;
+}
 
 // A decoded payload: keys[i] with value bytes values[i * value_size, (i + 1) * value_size).
 struct DecodedDelta {

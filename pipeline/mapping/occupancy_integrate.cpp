@@ -556,11 +556,10 @@ BackgroundDelta OccupancyMap::Impl::write_delta() {
   BackgroundDelta out;
   for (const DeltaGroup& g : groups) {
     out.voxels_changed += g.voxels;
-    for (uint32_t i = g.begin; i < g.end; ++i) {
-      uint8_t buf[8];
-      std::memcpy(buf, &cells[i].value, 8);
-      w.add(g.morton << 10 | cells[i].sub, buf);
-    }
+    const DeltaCell* c = cells.data() + g.begin;
+    w.add_run(
+        g.morton, g.end - g.begin, [c](size_t k) { return uint64_t(c[k].sub); },
+        [c](size_t k) { return c[k].value; });
   }
   out.entries = w.entries();
   out.payload = w.finish();

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstring>
+
 #include "tests/pipeline/background/scenes.hpp"
 
 namespace semexp::pipeline {
@@ -34,6 +37,47 @@ TEST(MapDelta, RoundTripsRandomEntries) {
     EXPECT_EQ(d->group_shift, shift);
     EXPECT_EQ(d->keys, keys);
     EXPECT_EQ(d->values, vals);
+  }
+}
+
+TEST(MapDelta, RunsGiveTheBytesOfSingleEntries) {
+  // Runs of one group's keys, some continuing the group of the run before, against the same
+  // keys added one at a time; with a header, and in a writer reused across payloads.
+  testing::Rng rng{777};
+  DeltaWriter runs(4, 1, 8, 10), single(4, 1, 8, 10);
+  for (int trial = 0; trial < 30; ++trial) {
+    runs.reset(4, uint64_t(trial), 8, 10);
+    single.reset(4, uint64_t(trial), 8, 10);
+    if (trial % 2) {
+      runs.set_header({1, 2, 3});
+      single.set_header({1, 2, 3});
+    }
+    uint64_t hi = rng.next() % 50;
+    int64_t last_low = -1;  // of the last run's group, -1 before any
+    const int n_runs = int(rng.next() % 40);
+    for (int r = 0; r < n_runs; ++r) {
+      // Some runs continue the last run's group, above its last key.
+      const bool same = last_low >= 0 && last_low < 1000 && rng.next() % 4 == 0;
+      if (!same) hi += 1 + rng.next() % (r % 5 == 0 ? (1ull << 30) : 3);
+      std::vector<uint64_t> lows, values;
+      uint64_t lo = same ? uint64_t(last_low) + 1 + rng.next() % 3 : rng.next() % 20;
+      const size_t n = 1 + size_t(rng.next() % 300);
+      for (size_t k = 0; k < n && lo < 1024; ++k) {
+        lows.push_back(lo);
+        values.push_back(rng.next());
+        lo += 1 + rng.next() % (k % 9 == 0 ? 200 : 2);
+      }
+      if (!lows.empty()) last_low = int64_t(lows.back());
+      runs.add_run(
+          hi, lows.size(), [&](size_t k) { return lows[k]; }, [&](size_t k) { return values[k]; });
+      for (size_t k = 0; k < lows.size(); ++k) {
+        uint8_t v[8];
+        std::memcpy(v, &values[k], 8);
+        single.add(hi << 10 | lows[k], v);
+      }
+    }
+    ASSERT_EQ(runs.entries(), single.entries());
+    ASSERT_EQ(runs.finish(), single.finish()) << "trial " << trial;
   }
 }
 
