@@ -155,43 +155,66 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
 
 namespace {
 
-// Amanatides-Woo traversal of a grid of cell size `cell` from t0 to t1 along o + t d; calls
-// f(cell index, t_enter, t_exit) and stops when f returns false. Returns false if stopped.
+// Amanatides-Woo traversal of a grid of cell size `cell` from t0 to t1 along o + t d, one cell
+// per next(): its index and the t where the ray enters and leaves it, until t1 or a clamp.
+class Dda {
+ public:
+  Dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t0, float t1,
+      const Eigen::Vector3i& clamp_lo, const Eigen::Vector3i& clamp_hi)
+      : t_(t0), t1_(t1), lo_(clamp_lo), hi_(clamp_hi) {
+    const Eigen::Vector3f p = o + d * t0;
+    c_ = (p / cell).array().floor().cast<int>();
+    c_ = c_.cwiseMax(clamp_lo).cwiseMin(clamp_hi);
+    for (int k = 0; k < 3; ++k) {
+      if (d[k] > 0.0f) {
+        step_[k] = 1;
+        tmax_[k] = (float(c_[k] + 1) * cell - o[k]) / d[k];
+        tdelta_[k] = cell / d[k];
+      } else if (d[k] < 0.0f) {
+        step_[k] = -1;
+        tmax_[k] = (float(c_[k]) * cell - o[k]) / d[k];
+        tdelta_[k] = -cell / d[k];
+      } else {
+        step_[k] = 0;
+        tmax_[k] = std::numeric_limits<float>::infinity();
+        tdelta_[k] = std::numeric_limits<float>::infinity();
+      }
+    }
+  }
+  bool next(Eigen::Vector3i& c, float& t_enter, float& t_exit) {
+    if (done_ || !(t_ < t1_)) return false;
+    int k = 0;
+    if (tmax_[1] < tmax_[k]) k = 1;
+    if (tmax_[2] < tmax_[k]) k = 2;
+    const float te = std::min(std::max(tmax_[k], t_), t1_);
+    c = c_;
+    t_enter = t_;
+    t_exit = te;
+    t_ = te;
+    c_[k] += step_[k];
+    tmax_[k] += tdelta_[k];
+    done_ = c_[k] < lo_[k] || c_[k] > hi_[k];
+    return true;
+  }
+
+ private:
+  Eigen::Vector3i c_, step_;
+  Eigen::Vector3f tmax_, tdelta_;
+  float t_, t1_;
+  Eigen::Vector3i lo_, hi_;
+  bool done_ = false;
+};
+
+// The Dda's cells through f(cell index, t_enter, t_exit), stopping when f returns false.
+// Returns false if stopped.
 template <typename F>
 bool dda(const Eigen::Vector3f& o, const Eigen::Vector3f& d, float cell, float t0, float t1,
          const Eigen::Vector3i& clamp_lo, const Eigen::Vector3i& clamp_hi, F&& f) {
-  const Eigen::Vector3f p = o + d * t0;
-  Eigen::Vector3i c = (p / cell).array().floor().cast<int>();
-  c = c.cwiseMax(clamp_lo).cwiseMin(clamp_hi);
-  Eigen::Vector3i step;
-  Eigen::Vector3f tmax, tdelta;
-  for (int k = 0; k < 3; ++k) {
-    if (d[k] > 0.0f) {
-      step[k] = 1;
-      tmax[k] = (float(c[k] + 1) * cell - o[k]) / d[k];
-      tdelta[k] = cell / d[k];
-    } else if (d[k] < 0.0f) {
-      step[k] = -1;
-      tmax[k] = (float(c[k]) * cell - o[k]) / d[k];
-      tdelta[k] = -cell / d[k];
-    } else {
-      step[k] = 0;
-      tmax[k] = std::numeric_limits<float>::infinity();
-      tdelta[k] = std::numeric_limits<float>::infinity();
-    }
-  }
-  float t = t0;
-  while (t < t1) {
-    int k = 0;
-    if (tmax[1] < tmax[k]) k = 1;
-    if (tmax[2] < tmax[k]) k = 2;
-    const float te = std::min(std::max(tmax[k], t), t1);
-    if (!f(c, t, te)) return false;
-    t = te;
-    c[k] += step[k];
-    tmax[k] += tdelta[k];
-    if (c[k] < clamp_lo[k] || c[k] > clamp_hi[k]) break;
-  }
+  Dda it(o, d, cell, t0, t1, clamp_lo, clamp_hi);
+  Eigen::Vector3i c;
+  float a, b;
+  while (it.next(c, a, b))
+    if (!f(c, a, b)) return false;
   return true;
 }
 
@@ -266,10 +289,10 @@ OccupancyMap::WeightedRay OccupancyMap::march_weighted(const Eigen::Vector3f& or
   const float* w = table.data() - m.min_q;
   const Eigen::Vector3f d = dir_W / n;
   // The cells of march_impl in its order, in stages so that their memory loads overlap instead
-  // of one cache miss after another: the ray's blocks (their hash slots prefetched), then their
-  // records (prefetched), then, a few blocks at a time, their cells (voxels prefetched) and the
-  // sum over them up to the first occupied one. The cell boundaries are march_impl's, computed
-  // by the same calls; the blocks past the hit are stepped over for nothing.
+  // of one cache miss after another: a few of the ray's blocks (their hash slots prefetched),
+  // then their records (prefetched), then, a few blocks at a time, their cells (voxels
+  // prefetched) and the sum over them up to the first occupied one; then the next blocks. The
+  // cell boundaries are march_impl's, computed by the same steps.
   struct BlockStep {
     Eigen::Vector3i bk;
     float te, tx;
@@ -283,56 +306,59 @@ OccupancyMap::WeightedRay OccupancyMap::march_weighted(const Eigen::Vector3f& or
   static thread_local std::vector<BlockStep> steps;
   static thread_local std::vector<Cell> cells;
   static const Voxel kUnobserved{};
-  steps.clear();
+  constexpr size_t kBlocksAhead = 8, kCellsAhead = 48;
   const Eigen::Vector3i big = Eigen::Vector3i::Constant(kBlockCoordOffset - 2);
-  dda(origin_W, d, m.block_size, 0.0f, max_dist, -big, big,
-      [&](const Eigen::Vector3i& bk, float te, float tx) {
-        uint64_t morton = 0;
-        if (block_in_range(bk)) {
-          morton = block_morton(bk.x(), bk.y(), bk.z());
-          m.hash.prefetch(morton);
-        }
-        steps.push_back({bk, te, tx, morton, BlockHash::kNone});
-        return true;
-      });
-  for (BlockStep& s : steps) {
-    if (!block_in_range(s.bk)) continue;
-    s.bi = m.hash.find(s.morton);
-    if (s.bi != BlockHash::kNone) __builtin_prefetch(&m.blocks[s.bi]);
-  }
-  constexpr size_t kCellsAhead = 48;
-  for (size_t next = 0; next < steps.size();) {
-    cells.clear();
-    for (; next < steps.size() && cells.size() < kCellsAhead; ++next) {
-      const BlockStep& s = steps[next];
-      if (s.bi == BlockHash::kNone) {
-        cells.push_back({s.te, s.tx, &kUnobserved});
-        continue;
+  Dda blocks(origin_W, d, m.block_size, 0.0f, max_dist, -big, big);
+  for (bool more = true; more;) {
+    steps.clear();
+    BlockStep s0;
+    while (steps.size() < kBlocksAhead && (more = blocks.next(s0.bk, s0.te, s0.tx))) {
+      s0.morton = 0;
+      s0.bi = BlockHash::kNone;
+      if (block_in_range(s0.bk)) {
+        s0.morton = block_morton(s0.bk.x(), s0.bk.y(), s0.bk.z());
+        m.hash.prefetch(s0.morton);
       }
-      const Block& b = m.blocks[s.bi];
-      if (b.slab < 0) {
-        cells.push_back({s.te, s.tx, &b.coarse});
-        continue;
-      }
-      const Voxel* vox = m.fine(b);
-      const Eigen::Vector3i vlo = s.bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
-      dda(origin_W, d, m.res, s.te, s.tx, vlo, vhi,
-          [&](const Eigen::Vector3i& vk, float a, float bb) {
-            const Voxel* v = &vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
-            __builtin_prefetch(v);
-            cells.push_back({a, bb, v});
-            return true;
-          });
+      steps.push_back(s0);
     }
-    for (const Cell& c : cells) {
-      if (m.state(*c.v) == Occupancy::kOccupied) {
-        ray.hit = true;
-        ray.hit_distance = std::max(c.a, 0.0f);
-        ray.hit_min_distance = dist_metres(c.v->dist);
-        return ray;
+    for (BlockStep& s : steps) {
+      if (!block_in_range(s.bk)) continue;
+      s.bi = m.hash.find(s.morton);
+      if (s.bi != BlockHash::kNone) __builtin_prefetch(&m.blocks[s.bi]);
+    }
+    for (size_t next = 0; next < steps.size();) {
+      cells.clear();
+      for (; next < steps.size() && cells.size() < kCellsAhead; ++next) {
+        const BlockStep& s = steps[next];
+        if (s.bi == BlockHash::kNone) {
+          cells.push_back({s.te, s.tx, &kUnobserved});
+          continue;
+        }
+        const Block& b = m.blocks[s.bi];
+        if (b.slab < 0) {
+          cells.push_back({s.te, s.tx, &b.coarse});
+          continue;
+        }
+        const Voxel* vox = m.fine(b);
+        const Eigen::Vector3i vlo = s.bk * 8, vhi = vlo + Eigen::Vector3i::Constant(7);
+        dda(origin_W, d, m.res, s.te, s.tx, vlo, vhi,
+            [&](const Eigen::Vector3i& vk, float a, float bb) {
+              const Voxel* v = &vox[voxel_index(vk.x() & 7, vk.y() & 7, vk.z() & 7)];
+              __builtin_prefetch(v);
+              cells.push_back({a, bb, v});
+              return true;
+            });
       }
-      const float a = std::max(c.a, t_lo), b = std::min(c.b, t_hi);
-      if (b > a) ray.sum += w[c.v->lo] * (b - a) * per_metre;
+      for (const Cell& c : cells) {
+        if (m.state(*c.v) == Occupancy::kOccupied) {
+          ray.hit = true;
+          ray.hit_distance = std::max(c.a, 0.0f);
+          ray.hit_min_distance = dist_metres(c.v->dist);
+          return ray;
+        }
+        const float a = std::max(c.a, t_lo), b = std::min(c.b, t_hi);
+        if (b > a) ray.sum += w[c.v->lo] * (b - a) * per_metre;
+      }
     }
   }
   return ray;
