@@ -76,12 +76,26 @@ bool any_non_free(const BlockMask& free, const Eigen::Vector3i& lo, const Eigen:
   return false;
 }
 
-float point_segment_distance(const Eigen::Vector3f& p, const Eigen::Vector3f& a,
-                             const Eigen::Vector3f& b) {
-  const Eigen::Vector3f ab = b - a;
-  const float l2 = ab.squaredNorm();
-  const float t = l2 > 0.0f ? std::clamp((p - a).dot(ab) / l2, 0.0f, 1.0f) : 0.0f;
-  return (a + ab * t - p).norm();
+// Distances from points to the segment a + t (b - a), t in [0, 1], as their squares: the
+// distance is the square's root (std::sqrt, as Eigen's norm() takes it of squaredNorm()).
+struct SegmentDistance {
+  Eigen::Vector3f a, ab;
+  float l2;
+  SegmentDistance(const Eigen::Vector3f& a_, const Eigen::Vector3f& b_)
+      : a(a_), ab(b_ - a_), l2(ab.squaredNorm()) {}
+  float squared(const Eigen::Vector3f& p) const {
+    const float t = l2 > 0.0f ? std::clamp((p - a).dot(ab) / l2, 0.0f, 1.0f) : 0.0f;
+    return (a + ab * t - p).squaredNorm();
+  }
+};
+// Whether sqrt(d2) > bound, decided from the squares when they differ by far more than their
+// rounding (a relative 1e-5 against a few 1e-7), else from the root itself: the same answer as
+// comparing the root, without the root for most points.
+inline bool root_above(float d2, float bound) {
+  const float b2 = bound * bound;
+  if (d2 > b2 * 1.00001f) return true;
+  if (d2 < b2 * 0.99999f) return false;
+  return std::sqrt(d2) > bound;
 }
 
 }  // namespace
@@ -124,13 +138,14 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
   const Eigen::Vector3i v0 = m.voxel_key(lo), v1 = m.voxel_key(hi);
   const float block_half_diag = 0.5f * std::sqrt(3.0f) * m.block_size;
   const float voxel_half_diag = 0.5f * std::sqrt(3.0f) * res;
+  const SegmentDistance seg(a, b);
   for (int bx = v0.x() >> 3; bx <= v1.x() >> 3; ++bx)
     for (int by = v0.y() >> 3; by <= v1.y() >> 3; ++by)
       for (int bz = v0.z() >> 3; bz <= v1.z() >> 3; ++bz) {
         const Eigen::Vector3i bk(bx, by, bz);
         const Eigen::Vector3f blo = bk.cast<float>() * m.block_size;
         const Eigen::Vector3f bc = blo + Eigen::Vector3f::Constant(0.5f * m.block_size);
-        if (point_segment_distance(bc, a, b) > radius + block_half_diag) continue;
+        if (root_above(seg.squared(bc), radius + block_half_diag)) continue;
         const uint32_t bi = m.find_block(bk);
         const Block* blk = bi == BlockHash::kNone ? nullptr : &m.blocks[bi];
         if (blk && blk->all_free) continue;
@@ -142,9 +157,9 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
         if (any_non_free(blk->free, vlo_i, vhi_i, [&](int x, int y, int z) {
               const Eigen::Vector3f vlo = blo + Eigen::Vector3f(float(x), float(y), float(z)) * res;
               const Eigen::Vector3f vc = vlo + Eigen::Vector3f::Constant(0.5f * res);
-              const float dc = point_segment_distance(vc, a, b);
-              if (dc > radius + voxel_half_diag) return false;
-              if (dc <= radius) return true;
+              const float d2 = seg.squared(vc);
+              if (root_above(d2, radius + voxel_half_diag)) return false;
+              if (!root_above(d2, radius)) return true;
               return segment_box_distance(a, b, vlo, vlo + Eigen::Vector3f::Constant(res)) <=
                      radius;
             }))
