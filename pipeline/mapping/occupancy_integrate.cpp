@@ -590,11 +590,29 @@ inline void node_corners(float origin, float ex, float ey, float ez, Corners8& o
 
 // The per-pixel limits of integrate for the depths d[0, n) (depth_limits), as near[i] and
 // reach[i] (the largest z updated: far for a valid reading, else near); returns the largest
-// reach.
+// reach. Four pixels at a time in vector lanes, the same operations as depth_limits on each
+// (GCC leaves the plain loop's selects as branches, which the valid and invalid pixels of an
+// image mispredict).
 float pixel_limits(const float* __restrict d, size_t n, const DepthLimits& l,
                    float* __restrict near, float* __restrict reach) {
+  typedef float F4 __attribute__((vector_size(16)));
+  typedef int32_t I4 __attribute__((vector_size(16)));
+  F4 top{};
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    F4 di;
+    std::memcpy(&di, d + i, sizeof di);
+    const I4 valid = (di >= l.d_min) & (di <= l.d_max) & (di > 0.0f);
+    const F4 lo0 = di - l.tau;
+    const F4 lo = valid ? (lo0 < 0.0f ? F4{} : lo0) : F4{} + l.clear;
+    const F4 r = valid ? di + l.tau : lo;
+    std::memcpy(near + i, &lo, sizeof lo);
+    std::memcpy(reach + i, &r, sizeof r);
+    top = top < r ? r : top;
+  }
   float reach_max = 0.0f;
-  for (size_t i = 0; i < n; ++i) {
+  for (int k = 0; k < 4; ++k) reach_max = std::max(reach_max, top[k]);
+  for (; i < n; ++i) {
     float lo, hi;
     const float r = depth_limits(d[i], l, lo, hi) ? hi : lo;
     near[i] = lo;
