@@ -311,8 +311,9 @@ struct Pyramid {
   std::vector<int> w, h;
   std::vector<std::vector<float>> lo, hi;
 
-  // Rebuilt every frame in the memory of the previous one.
-  void build(const std::vector<float>& near, const std::vector<float>& far, int width, int height) {
+  // Rebuilt every frame in the memory of the previous one. Level 0 takes the contents of `near`
+  // and `far`, which get the previous level 0's memory (their values are then unspecified).
+  void build(std::vector<float>& near, std::vector<float>& far, int width, int height) {
     w.assign(1, width);
     h.assign(1, height);
     while (w.back() > 1 || h.back() > 1) {
@@ -321,8 +322,8 @@ struct Pyramid {
     }
     lo.resize(w.size());
     hi.resize(w.size());
-    lo[0].assign(near.begin(), near.end());
-    hi[0].assign(far.begin(), far.end());
+    lo[0].swap(near);
+    hi[0].swap(far);
     for (size_t L = 1; L < w.size(); ++L) {
       const int pw = w[L - 1], ph = h[L - 1], nw = w[L], nh = h[L];
       lo[L].resize(size_t(nw) * nh);
