@@ -41,7 +41,13 @@ Status validate(const PinholeCamera& camera) {
   return Status::ok();
 }
 
-size_t first_bad_depth(const float* depth, size_t n) {
+// Every stage that takes a frame checks it, so the scan is built for the wider vector units too
+// and the loader picks the one the CPU has (x86-64 only; elsewhere the plain build).
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+size_t
+first_bad_depth(const float* depth, size_t n) {
   constexpr size_t kBlock = 256;
   constexpr float kMax = std::numeric_limits<float>::max();
   for (size_t at = 0; at < n; at += kBlock) {
