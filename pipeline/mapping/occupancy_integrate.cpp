@@ -247,7 +247,7 @@ void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
     const Occupancy s = state(b.coarse);
     b.free = s == Occupancy::kFree ? kMaskAll : kMaskNone;
     b.unknown = s == Occupancy::kUnknown ? kMaskAll : kMaskNone;
-    b.all_free = s == Occupancy::kFree;
+    block_all_free[bi] = s == Occupancy::kFree;
     b.any_observed = b.coarse.observed();
     b.max_lo = b.coarse.observed() ? b.coarse.lo : int16_t(0);
   } else {
@@ -272,7 +272,7 @@ void OccupancyMap::Impl::refresh_masks(uint32_t bi) {
     }
     b.free = fr;
     b.unknown = un;
-    b.all_free = fr == kMaskAll;
+    block_all_free[bi] = fr == kMaskAll;
     b.any_observed = any;
     b.max_lo = any ? max_lo : int16_t(0);
   }
@@ -333,7 +333,7 @@ void OccupancyMap::Impl::apply_mask_change(uint32_t bi, const MaskChange& c) {
   if (fr != b.free || un != b.unknown) class_dirty.push_back(bi);
   b.free = fr;
   b.unknown = un;
-  b.all_free = fr == kMaskAll;
+  block_all_free[bi] = fr == kMaskAll;
   b.any_observed = any;
   b.max_lo = any ? max_lo : int16_t(0);
 }

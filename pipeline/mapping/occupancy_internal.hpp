@@ -121,7 +121,6 @@ struct Block {
   Eigen::Vector3i key;                // block coordinates: voxel key >> 3
   int32_t slab = -1;                  // fine voxels at pool[slab * 512], or -1 when coarse
   Voxel coarse;                       // the value of every voxel while coarse
-  bool all_free = false;              // summary: every voxel observed and free
   bool any_observed = false;          // summary
   int16_t max_lo = 0;                 // summary: maximum log-odds over observed voxels
   uint32_t stamp = 0;                 // scratch: last pass that visited the block
@@ -386,6 +385,10 @@ struct OccupancyMap::Impl {
   Eigen::AlignedBox3f bounds;
 
   std::vector<Block, HugePageAllocator<Block>> blocks;
+  // By block index: every voxel observed and free (a summary of its masks), apart from the
+  // blocks for the planner's sphere and segment tests, which check it for many blocks that are
+  // not in cache.
+  std::vector<uint8_t> block_all_free;
   occupancy_detail::SlabPool pool;
   std::vector<int32_t> free_slabs;
   BlockHash hash;
@@ -431,6 +434,7 @@ struct OccupancyMap::Impl {
     if (i != BlockHash::kNone) return i;
     i = uint32_t(blocks.size());
     blocks.emplace_back();
+    block_all_free.push_back(0);
     blocks.back().key = b;
     hash.insert(m, i);
     for (int f = 0; f < 6; ++f) {

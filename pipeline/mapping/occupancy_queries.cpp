@@ -115,8 +115,8 @@ bool OccupancyMap::is_sphere_free(const Eigen::Vector3f& c, float radius) const 
         if (box_distance2(c, blo, blo + Eigen::Vector3f::Constant(m.block_size)) > r2) continue;
         const uint32_t bi = m.find_block(bk);
         if (bi == BlockHash::kNone) return false;
+        if (m.block_all_free[bi]) continue;
         const Block& b = m.blocks[bi];
-        if (b.all_free) continue;
         if (b.slab < 0) return false;  // coarse and not free: every voxel is the same
         const Eigen::Vector3i lo = (v0 - bk * 8).cwiseMax(0), hi = (v1 - bk * 8).cwiseMin(7);
         if (any_non_free(b.free, lo, hi, [&](int x, int y, int z) {
@@ -147,8 +147,8 @@ bool OccupancyMap::is_segment_free(const Eigen::Vector3f& a, const Eigen::Vector
         const Eigen::Vector3f bc = blo + Eigen::Vector3f::Constant(0.5f * m.block_size);
         if (root_above(seg.squared(bc), radius + block_half_diag)) continue;
         const uint32_t bi = m.find_block(bk);
+        if (bi != BlockHash::kNone && m.block_all_free[bi]) continue;
         const Block* blk = bi == BlockHash::kNone ? nullptr : &m.blocks[bi];
-        if (blk && blk->all_free) continue;
         if (segment_box_distance(a, b, blo, blo + Eigen::Vector3f::Constant(m.block_size)) > radius)
           continue;
         if (!blk || blk->slab < 0) return false;
