@@ -480,14 +480,45 @@ void OccupancyMap::Impl::refresh_summaries() const {
       }
       continue;
     }
+    // From the masks: voxels not unknown are observed (free or occupied), and the occupied ones
+    // are those neither free nor unknown; only the unknown voxels outside the box of the others
+    // are read, to find the observed ones among them.
     const Voxel* v = fine(b);
-    for (int i = 0; i < kBlockVoxels; ++i) {
-      if (!v[i].observed()) continue;
+    auto extend = [&s](int i) {
       const Eigen::Vector3i k(i & 7, (i >> 3) & 7, i >> 6);
       s.lo = s.lo.cwiseMin(k);
       s.hi = s.hi.cwiseMax(k);
-      if (state(v[i]) == Occupancy::kOccupied) s.occupied_dist.push_back(v[i].dist);
+    };
+    uint64_t rows = 0;  // the known voxels of every layer, as one layer
+    for (int z = 0; z < 8; ++z) {
+      const uint64_t known = ~b.unknown[size_t(z)];
+      if (known == 0) continue;
+      rows |= known;
+      s.lo.z() = std::min(s.lo.z(), z);
+      s.hi.z() = std::max(s.hi.z(), z);
+      for (uint64_t m = known & ~b.free[size_t(z)]; m; m &= m - 1)
+        s.occupied_dist.push_back(v[64 * z + __builtin_ctzll(m)].dist);
     }
+    if (rows != 0) {
+      uint64_t cols = 0;  // the known voxels' x, as the bits of one byte
+      for (int y = 0; y < 8; ++y) {
+        const uint64_t row = (rows >> (8 * y)) & 0xFF;
+        if (row == 0) continue;
+        cols |= row;
+        s.lo.y() = std::min(s.lo.y(), y);
+        s.hi.y() = std::max(s.hi.y(), y);
+      }
+      s.lo.x() = std::countr_zero(cols);
+      s.hi.x() = 63 - std::countl_zero(cols);
+    }
+    for (int z = 0; z < 8; ++z)
+      for (uint64_t m = b.unknown[size_t(z)]; m; m &= m - 1) {
+        const int i = 64 * z + __builtin_ctzll(m);
+        const int x = i & 7, y = (i >> 3) & 7;
+        const bool inside = x >= s.lo.x() && x <= s.hi.x() && y >= s.lo.y() && y <= s.hi.y() &&
+                            z >= s.lo.z() && z <= s.hi.z();
+        if (!inside && v[i].observed()) extend(i);
+      }
     std::sort(s.occupied_dist.begin(), s.occupied_dist.end());
   }
   summary_dirty.clear();
