@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "common/radix_sort.hpp"
@@ -427,30 +428,42 @@ double OccupancyMap::explored_volume(const Eigen::AlignedBox3f& bounds) const {
 const std::vector<Eigen::Vector3i>& OccupancyMap::frontiers() const {
   const Impl& m = *impl_;
   if (!m.frontier_cache_valid) {
-    // Sort packed keys (21 bits per axis, x most significant: lexicographic order) as integers.
+    // Sort the keys packed as integers, x most significant (lexicographic order), each axis
+    // relative to its smallest key in as few bits as its range needs: the radix sort skips the
+    // digits above them.
     std::vector<uint64_t> packed;
     packed.reserve(m.frontier_total);
-    constexpr int32_t kOff = 1 << 20;
+    Eigen::Vector3i lo = Eigen::Vector3i::Constant(std::numeric_limits<int32_t>::max());
+    Eigen::Vector3i hi = Eigen::Vector3i::Constant(std::numeric_limits<int32_t>::min());
+    for (const Block& b : m.blocks) {
+      if (mask_empty(b.frontier)) continue;
+      lo = lo.cwiseMin(b.key * 8);
+      hi = hi.cwiseMax(b.key * 8 + Eigen::Vector3i::Constant(7));
+    }
+    // Block keys are within +-2^17, so each range fits 21 bits and the three 63 (no frontier:
+    // nothing is packed).
+    const bool any = lo.x() <= hi.x();
+    const int by = any ? std::bit_width(uint32_t(hi.y() - lo.y())) : 0;
+    const int bz = any ? std::bit_width(uint32_t(hi.z() - lo.z())) : 0;
     for (const Block& b : m.blocks) {
       for (int z = 0; z < 8; ++z) {
         uint64_t w = b.frontier[z];
         while (w) {
           const int i = std::countr_zero(w);
           w &= w - 1;
-          const Eigen::Vector3i k = b.key * 8 + Eigen::Vector3i(i & 7, i >> 3, z);
-          packed.push_back(uint64_t(uint32_t(k.x() + kOff)) << 42 |
-                           uint64_t(uint32_t(k.y() + kOff)) << 21 |
-                           uint64_t(uint32_t(k.z() + kOff)));
+          const Eigen::Vector3i k = b.key * 8 + Eigen::Vector3i(i & 7, i >> 3, z) - lo;
+          packed.push_back(uint64_t(uint32_t(k.x())) << (by + bz) |
+                           uint64_t(uint32_t(k.y())) << bz | uint64_t(uint32_t(k.z())));
         }
       }
     }
     radix_sort(packed);
     m.frontier_cache.clear();
     m.frontier_cache.reserve(packed.size());
+    const uint64_t my = (uint64_t(1) << by) - 1, mz = (uint64_t(1) << bz) - 1;
     for (uint64_t p : packed)
-      m.frontier_cache.emplace_back(int32_t((p >> 42) & 0x1fffff) - kOff,
-                                    int32_t((p >> 21) & 0x1fffff) - kOff,
-                                    int32_t(p & 0x1fffff) - kOff);
+      m.frontier_cache.emplace_back(lo.x() + int32_t(p >> (by + bz)),
+                                    lo.y() + int32_t((p >> bz) & my), lo.z() + int32_t(p & mz));
     m.frontier_cache_valid = true;
   }
   return m.frontier_cache;
