@@ -16,6 +16,8 @@
 #include <cstdint>
 #include <memory>
 #include <new>
+#include <type_traits>
+#include <utility>
 
 namespace semexp {
 
@@ -49,16 +51,18 @@ inline void release_huge_pages(void* p, size_t bytes) noexcept {
   if (p) ::munmap(p, huge_page_round(bytes));
 }
 
-// A std::allocator whose allocations of a huge page or more come from allocate_huge_pages.
-template <typename T>
+// A std::allocator whose allocations of a huge page or more come from allocate_huge_pages. With
+// kNoInit, a value-less construct leaves the element default-initialised (for bytes: not
+// written), for buffers that are always written before they are read (common/byte_buffer.hpp).
+template <typename T, bool kNoInit = false>
 struct HugePageAllocator : std::allocator<T> {
   template <typename U>
   struct rebind {
-    using other = HugePageAllocator<U>;
+    using other = HugePageAllocator<U, kNoInit>;
   };
   HugePageAllocator() = default;
   template <typename U>
-  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+  HugePageAllocator(const HugePageAllocator<U, kNoInit>&) noexcept {}
   static bool huge(size_t n) { return n >= kHugePageBytes / sizeof(T); }
   T* allocate(size_t n) {
     if (!huge(n)) return std::allocator<T>::allocate(n);
@@ -71,9 +75,20 @@ struct HugePageAllocator : std::allocator<T> {
     else
       std::allocator<T>::deallocate(p, n);
   }
+  template <typename U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    if constexpr (kNoInit)
+      ::new (static_cast<void*>(p)) U;
+    else
+      ::new (static_cast<void*>(p)) U();
+  }
+  template <typename U, typename... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
 };
-template <typename T, typename U>
-bool operator==(const HugePageAllocator<T>&, const HugePageAllocator<U>&) {
+template <typename T, typename U, bool kNoInit>
+bool operator==(const HugePageAllocator<T, kNoInit>&, const HugePageAllocator<U, kNoInit>&) {
   return true;
 }
 
