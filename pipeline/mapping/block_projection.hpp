@@ -1,7 +1,7 @@
 #pragma once
 // The per-voxel loops of the mapping code: the update of one 8^3 block of an object map, the
-// projection and the update of one block of the background map, and the squares of the object
-// mask render.
+// projection, the update and the delta coding of one block of the background map, and the
+// squares of the object mask render.
 // Each is built three times: 4 lanes in SSE2 (plain code off x86), 8 lanes with AVX2 and 16
 // with AVX-512, the widest the CPU has chosen at run time. All do the same single-precision
 // operations in the same order on every voxel (no build contracts them into FMAs), so their
