@@ -570,8 +570,11 @@ void background_cells(const BackgroundCellQuery& q, uint64_t* cells) {
     const I hit = (c > 0) | ((c == 0) & (q.free_space_distance ? I{} : I{} - 1));
     const I step_w = q.colour ? (hit & (wb < wmax)) & 1 : I{};
     I word1 = zigzag_lanes<8>(wa - wb - step_w) << 24;
+    // The colour bytes' differences modulo 2^32 (unsigned lanes: a word with the observed bit
+    // is negative, and a signed difference could overflow); only the low 8 bits are kept.
+    typedef uint32_t U __attribute__((vector_size(4 * LANES)));
     for (int byte = 0; byte < 3; ++byte)
-      word1 |= zigzag_lanes<8>((a1 >> (8 * byte)) - (b1 >> (8 * byte))) << (8 * byte);
+      word1 |= zigzag_lanes<8>(I(U(a1 >> (8 * byte)) - U(b1 >> (8 * byte)))) << (8 * byte);
     const int n = std::min(LANES, q.count - k);
     for (int l = 0; l < n; ++l)
       cells[k + l] = uint64_t(uint32_t(word0[l])) | uint64_t(uint32_t(word1[l])) << 32;

@@ -555,7 +555,8 @@ TEST(BlockProjection, EveryBackgroundCellBuildMatchesThePlainReference) {
         v->b = uint8_t(byte(rng));
         v->meta = uint8_t(0x80 | (rng() % 40));
       }
-      if (rng() % 3 == 0) now[size_t(i)].lo = old[size_t(i)].lo;  // unchanged code
+      if (rng() % 3 == 0) now[size_t(i)].lo = old[size_t(i)].lo;    // unchanged code
+      if (rng() % 5 == 0) old[size_t(i)] = {0, 65535, 0, 0, 0, 0};  // never observed before
     }
     BackgroundCellQuery q{};
     q.now = now.data();
