@@ -294,31 +294,49 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
 void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjection& out) {
   const BackgroundBlockQuery q = query;  // a copy: the stores to `out` cannot change it
   const F u_max = F{} + (float(q.width) - 0.5f), v_max = F{} + (float(q.height) - 0.5f);
+  // Two passes: first every voxel's pixel, camera z and squared range, then the depth lookups.
+  // Between the lookups of the second pass nothing depends on another's result, so several
+  // are in flight at once; in one pass each waited on the comparisons of the one before.
+  alignas(64) float z_of[kProjectedVoxels], range2[kProjectedVoxels];
+  uint64_t ok_bits[kProjectedVoxels / 64];
   uint64_t cut = 0;
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
-    uint64_t miss = 0, hit = 0;
+    uint64_t ok_word = 0;
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
       const Points p = project(q.grid, i);
       const I in = (p.u > -0.5f) & (p.u < u_max) & (p.v > -0.5f) & (p.v < v_max);
       const I ok = in_front(p) & in;
       cut |= bits(in_front(p)) & ~bits(in);  // as bits: see object_block
       // Converted only inside the image (elsewhere 0): no conversion or index arithmetic
-      // overflows.
+      // overflows. Lanes outside the image read pixel 0 (unmasked gathers are the fast ones)
+      // and drop it.
       const I ix = __builtin_convertvector(ok ? p.u + 0.5f : F{}, I);
       const I iy = __builtin_convertvector(ok ? p.v + 0.5f : F{}, I);
       const I pix = ok ? iy * q.width + ix : I{} - 1;
       store(out.pixel.data() + i, pix);
-      if (bits(ok) == 0) continue;
-      // Lanes outside the image read pixel 0 (unmasked gathers are the fast ones) and drop it.
+      store(z_of + i, p.z);
+      // In the order of Eigen's norm() of a 3-vector, as in the object kernel.
+      store(range2 + i, p.x * p.x + (p.y * p.y + p.z * p.z));
+      ok_word |= bits(ok) << (i & 63);
+    }
+    ok_bits[word] = ok_word;
+  }
+  for (int word = 0; word < kProjectedVoxels / 64; ++word) {
+    uint64_t miss = 0, hit = 0;
+    const uint64_t ok_word = ok_bits[word];
+    for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
+      const uint64_t okb = (ok_word >> (i & 63)) & ((uint64_t(1) << LANES) - 1);
+      if (okb == 0) continue;
+      const I pix = load_i(out.pixel.data() + i);
+      const I ok = pix >= 0;
       F near, far;
       gather_limits(q.depth, q.limits, ok ? pix : I{}, near, far);
-      const uint64_t is_miss = bits(ok & (p.z < near));
-      const uint64_t is_hit = bits(ok & (p.z <= far)) & ~is_miss;
+      const F z = load_f(z_of + i);
+      const uint64_t is_miss = bits(ok & (z < near));
+      const uint64_t is_hit = bits(ok & (z <= far)) & ~is_miss;
       miss |= is_miss << (i & 63);
       hit |= is_hit << (i & 63);
-      if ((is_hit | (q.miss_ranges ? is_miss : 0)) == 0) continue;
-      // In the order of Eigen's norm() of a 3-vector, as in the object kernel.
-      const F cm = sqrt_lanes(p.x * p.x + (p.y * p.y + p.z * p.z)) * 100.0f + 0.5f;
+      const F cm = sqrt_lanes(load_f(range2 + i)) * 100.0f + 0.5f;
       store(out.dist.data() + i, __builtin_convertvector(cm < 65534.0f ? cm : F{} + 65534.0f, I));
     }
     out.miss[size_t(word)] = miss;
