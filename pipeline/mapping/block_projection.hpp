@@ -107,6 +107,8 @@ struct BackgroundBlockQuery {
   const float* depth;
   DepthLimits limits;
   bool miss_ranges;
+  // Optional: 4096 bytes (the block's voxels) to load into the cache while projecting.
+  const void* prefetch = nullptr;
 };
 struct BackgroundBlockProjection {
   alignas(64) std::array<int32_t, kProjectedVoxels> pixel, dist;

@@ -318,6 +318,11 @@ void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjecti
       // In the order of Eigen's norm() of a 3-vector, as in the object kernel.
       store(range2 + i, p.x * p.x + (p.y * p.y + p.z * p.z));
       ok_word |= bits(ok) << (i & 63);
+      // Eight bytes per voxel, one cache line per 8 voxels, spread over the pass so that the
+      // loads do not queue up at once.
+      if (q.prefetch && i % 8 == 0)
+        for (int l = 0; l < LANES; l += 8)
+          __builtin_prefetch(static_cast<const char*>(q.prefetch) + size_t(i + l) * 8);
     }
     ok_bits[word] = ok_word;
   }

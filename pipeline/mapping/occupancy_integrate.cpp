@@ -782,12 +782,15 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                        m.bounds.contains(p0_W + Eigen::Vector3f(7.0f, 7.0f, 7.0f) * res));
     // Pass 1, the voxels of the block at once (block_projection.hpp): each voxel's pixel, range
     // and whether it is a miss or a hit.
-    const BackgroundBlockQuery query{.grid = grid_at(p0_C),
-                                     .width = W,
-                                     .height = H,
-                                     .depth = frame.depth.data.data(),
-                                     .limits = limits,
-                                     .miss_ranges = m.config.free_space_distance};
+    BackgroundBlockQuery query{.grid = grid_at(p0_C),
+                               .width = W,
+                               .height = H,
+                               .depth = frame.depth.data.data(),
+                               .limits = limits,
+                               .miss_ranges = m.config.free_space_distance};
+    // A fine block's voxels load while they are projected: the update reads them next.
+    const int32_t slab = found != BlockHash::kNone ? m.blocks[found].slab : -1;
+    query.prefetch = slab >= 0 ? m.pool.at(slab) : nullptr;
     project_background_block(query, proj);
     const bool cut = proj.cut;
     bool hit = false, any = false;
@@ -999,6 +1002,11 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         for (int c = 0; c < 8; ++c) {
           const Eigen::Vector3i bk = b0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1);
           if (block_in_range(bk)) m.hash.prefetch(block_morton(bk.x(), bk.y(), bk.z()));
+        }
+        // And their records, so that each block's voxels can load while it is projected.
+        for (int c = 0; c < 8; ++c) {
+          const uint32_t bi = m.find_block(b0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1));
+          if (bi != BlockHash::kNone) __builtin_prefetch(&m.blocks[bi]);
         }
       }
       for (int c = 0; c < 8; ++c)
