@@ -236,6 +236,9 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
     // distances of either side of the block.
     q.limits = {0.1f, 4.0f, trial % 5 == 0 ? 1.2f : 0.03f, 0.2f * (uni(rng) + 1.0f)};
     q.miss_ranges = trial % 2 == 0;
+    // The voxels to prefetch change nothing.
+    static std::array<uint64_t, 512> voxels{};
+    q.prefetch = trial % 3 == 0 ? voxels.data() : nullptr;
     bool cut = false;
     std::vector<ExpectedBackground> expected;
     for (int i = 0; i < 512; ++i) {
