@@ -421,6 +421,20 @@ void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
   I block_max = I{} + int32_t(INT16_MIN);  // over the observed voxels of the groups read
   bool every_group = true;
   const int cap = q.colour_max_weight;
+  // The colours of the hit pixels first, in a pass of their own: their lookups then overlap
+  // instead of each waiting behind its group's voxel arithmetic.
+  alignas(64) int32_t colour_of[kProjectedVoxels];
+  if (q.rgb_at) {
+    for (int i = 0; i < kProjectedVoxels; i += LANES) {
+      const uint64_t coloured = (q.update[size_t(i / 64)] & proj.hit[size_t(i / 64)]) >> (i & 63) &
+                                ((uint64_t(1) << LANES) - 1);
+      if (coloured == 0) continue;
+      const I col = lanes_of(coloured);
+      const I pixel = load_i(proj.pixel.data() + i);
+      store(colour_of + i,
+            gather_words(reinterpret_cast<const uint8_t*>(q.rgb_at), (col ? pixel : I{}) * 4));
+    }
+  }
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
     const uint64_t update = q.update[size_t(word)], hit_bits = proj.hit[size_t(word)];
     uint64_t changed = 0, is_free = 0, is_unknown = 0, fell = 0;
@@ -448,9 +462,7 @@ void background_update(const BackgroundBlockUpdateQuery& query, uint8_t* base,
         // precision quotient is never within its rounding error of the next integer and
         // truncating it gives the integer quotient.
         const I col = lanes_of(coloured);
-        const I pixel = load_i(proj.pixel.data() + i);
-        const I c =
-            gather_words(reinterpret_cast<const uint8_t*>(q.rgb_at), (col ? pixel : I{}) * 4);
+        const I c = load_i(colour_of + i);
         const I n = weight + 1;
         const F nf = __builtin_convertvector(n, F);
         I rgb = I{};
