@@ -107,8 +107,11 @@ struct BackgroundBlockQuery {
   const float* depth;
   DepthLimits limits;
   bool miss_ranges;
-  // Optional: 4096 bytes (the block's voxels) to load into the cache while projecting.
+  // Optional: 4096 bytes (the block's voxels) to load into the cache while projecting, and a
+  // rectangle of pixels x0..x1, y0..y1 (inside the image; empty if x0 > x1) whose depths
+  // likewise (up to one row of it per group of LANES voxels).
   const void* prefetch = nullptr;
+  std::array<int, 4> rows{0, -1, 0, -1};
 };
 struct BackgroundBlockProjection {
   alignas(64) std::array<int32_t, kProjectedVoxels> pixel, dist;

@@ -294,15 +294,27 @@ void object_block(const ObjectBlockQuery& query, ObjectVoxel* voxels, ObjectBloc
 void background_block(const BackgroundBlockQuery& query, BackgroundBlockProjection& out) {
   const BackgroundBlockQuery q = query;  // a copy: the stores to `out` cannot change it
   const F u_max = F{} + (float(q.width) - 0.5f), v_max = F{} + (float(q.height) - 0.5f);
-  // Two passes: first every voxel's pixel, camera z and squared range, then the depth lookups.
+  // Two passes: first every voxel's pixel, camera z and squared range (and the prefetches of
+  // the query), then the depth lookups.
   // Between the lookups of the second pass nothing depends on another's result, so several
   // are in flight at once; in one pass each waited on the comparisons of the one before.
   alignas(64) float z_of[kProjectedVoxels], range2[kProjectedVoxels];
   uint64_t ok_bits[kProjectedVoxels / 64];
   uint64_t cut = 0;
+  const int x0 = q.rows[0], x1 = q.rows[1], y1 = q.rows[3];
+  int row = x0 <= x1 ? q.rows[2] : y1 + 1;
   for (int word = 0; word < kProjectedVoxels / 64; ++word) {
     uint64_t ok_word = 0;
     for (int i = 64 * word; i < 64 * word + 64; i += LANES) {
+      // One row of the rectangle's depths per group, its cache lines from x0 to x1: they are
+      // in the cache when the second pass looks them up.
+      if (row <= y1) {
+        const float* r = q.depth + size_t(row) * size_t(q.width);
+        const uintptr_t last = reinterpret_cast<uintptr_t>(r + x1);
+        for (uintptr_t a = reinterpret_cast<uintptr_t>(r + x0) & ~uintptr_t(63); a <= last; a += 64)
+          __builtin_prefetch(reinterpret_cast<const void*>(a));
+        ++row;
+      }
       const Points p = project(q.grid, i);
       const I in = (p.u > -0.5f) & (p.u < u_max) & (p.v > -0.5f) & (p.v < v_max);
       const I ok = in_front(p) & in;

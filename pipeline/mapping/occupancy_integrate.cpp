@@ -760,7 +760,9 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
   constexpr float kMissMargin = 1e-3f;  // m
   // `misses_only`: the caller found every voxel of the block in front of every surface it can
   // project onto, so the block gets no hit.
-  auto fine_block = [&](const Eigen::Vector3i& bk, bool misses_only) {
+  // `rows`: the rectangle of pixels the block projects onto (x0, x1, y0, y1), if known.
+  auto fine_block = [&](const Eigen::Vector3i& bk, bool misses_only,
+                        const std::array<int, 4>& rows) {
     // The block's record is loaded while its voxels are projected (visit prefetched its hash
     // slot); no block is made before it is used below.
     const uint32_t found = m.find_block(bk);
@@ -791,6 +793,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
     // A fine block's voxels load while they are projected: the update reads them next.
     const int32_t slab = found != BlockHash::kNone ? m.blocks[found].slab : -1;
     query.prefetch = slab >= 0 ? m.pool.at(slab) : nullptr;
+    query.rows = rows;
     project_background_block(query, proj);
     const bool cut = proj.cut;
     bool hit = false, any = false;
@@ -971,7 +974,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
         for (int c = 0; c < 8; ++c)
           self(self, b0 + Eigen::Vector3i((c & 1) ? h : 0, (c & 2) ? h : 0, (c & 4) ? h : 0), h);
       } else {
-        fine_block(b0, false);
+        fine_block(b0, false, {0, -1, 0, -1});
       }
       return;
     }
@@ -1022,7 +1025,7 @@ Result<BackgroundDelta> OccupancyMap::integrate(const DepthFrame& frame) {
                   std::min(H - 1, py1 + 1), lo1, hi1);
         misses_only = zmax + kMissMargin < lo1;
       }
-      fine_block(b0, misses_only);
+      fine_block(b0, misses_only, {px0, px1, py0, py1});
     }
   };
 

@@ -236,9 +236,13 @@ TEST(BlockProjection, EveryBackgroundBuildMatchesThePlainReference) {
     // distances of either side of the block.
     q.limits = {0.1f, 4.0f, trial % 5 == 0 ? 1.2f : 0.03f, 0.2f * (uni(rng) + 1.0f)};
     q.miss_ranges = trial % 2 == 0;
-    // The voxels to prefetch change nothing.
+    // The voxels and depths to prefetch change nothing.
     static std::array<uint64_t, 512> voxels{};
     q.prefetch = trial % 3 == 0 ? voxels.data() : nullptr;
+    if (trial % 4 == 0) {
+      const int x0 = int(rng() % W), y0 = int(rng() % H);
+      q.rows = {x0, x0 + int(rng() % unsigned(W - x0)), y0, y0 + int(rng() % unsigned(H - y0))};
+    }
     bool cut = false;
     std::vector<ExpectedBackground> expected;
     for (int i = 0; i < 512; ++i) {
