@@ -466,7 +466,13 @@ Status ScheduleReader::read(uint64_t until_ns,
     if (!have_group) return true;
     std::sort(group.events.begin(), group.events.end(),
               [](const auto& a, const auto& b) { return a.sequence() < b.sequence(); });
-    for (const auto& e : group.events) {
+    // A call's deltas carry the map version it produced.
+    auto takes = [](const semexp::PipelineEvent& e, const semexp::MapDelta& d) {
+      return e.call() != semexp::PipelineEvent::CALL_PLAN &&
+             d.map_version() == e.map_version_after();
+    };
+    for (size_t ei = 0; ei < group.events.size(); ++ei) {
+      const semexp::PipelineEvent& e = group.events[ei];
       LoggedCall call;
       call.time_ns = group.time_ns;
       call.event = e;
@@ -488,12 +494,16 @@ Status ScheduleReader::read(uint64_t until_ns,
         }
         call.frame = std::move(*in);
       }
-      for (const auto& d : group.deltas) {
-        // A call's deltas carry the map version it produced.
-        if (e.call() != semexp::PipelineEvent::CALL_PLAN &&
-            d.map_version() == e.map_version_after()) {
+      for (semexp::MapDelta& d : group.deltas) {
+        if (!takes(e, d)) continue;
+        // Moved to the last call that takes it (payloads are hundreds of kB), copied to others.
+        const bool later =
+            std::any_of(group.events.begin() + std::ptrdiff_t(ei) + 1, group.events.end(),
+                        [&](const semexp::PipelineEvent& o) { return takes(o, d); });
+        if (later)
           call.deltas.push_back(d);
-        }
+        else
+          call.deltas.push_back(std::move(d));
       }
       if (e.call() == semexp::PipelineEvent::CALL_PLAN && group.plan &&
           group.plan->planning_iteration() == e.planning_iteration()) {
