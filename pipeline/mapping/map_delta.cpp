@@ -75,7 +75,7 @@ void DeltaWriter::add(uint64_t key, const uint8_t* value) {
   }
   last_key_ = key;
   ++count_;
-  if (lows_.size() - lows_used_ < 10 || values_.size() - values_used_ < value_size_) grow();
+  if (lows_.size() - lows_used_ < 10 || values_.size() - values_used_ < value_size_) make_room(1);
   lows_used_ = size_t(write_varint(lows_.data() + lows_used_, low) - lows_.data());
   // The usual 8-byte value as one move.
   if (value_size_ == 8)
@@ -86,17 +86,12 @@ void DeltaWriter::add(uint64_t key, const uint8_t* value) {
 }
 
 void DeltaWriter::make_room(size_t entries) {
-  if (lows_.size() - lows_used_ < 10 * entries)
-    lows_.resize(std::max(2 * lows_.size(), lows_used_ + 10 * entries));
-  if (values_.size() - values_used_ < entries * value_size_)
-    values_.resize(std::max(2 * values_.size(), values_used_ + entries * value_size_));
-}
-
-void DeltaWriter::grow() {
-  // Room for one more varint and value, doubling: the buffers keep their memory across payloads.
-  if (lows_.size() - lows_used_ < 10) lows_.resize(std::max<size_t>(2 * lows_.size(), 1024));
-  if (values_.size() - values_used_ < value_size_)
-    values_.resize(std::max(2 * values_.size(), values_used_ + 1024 * size_t(value_size_)));
+  // Doubling, from 1 KiB: the buffers keep their memory across payloads.
+  const size_t lows = 10 * entries, values = entries * size_t(value_size_);
+  if (lows_.size() - lows_used_ < lows)
+    lows_.resize(std::max({2 * lows_.size(), lows_used_ + lows, size_t(1024)}));
+  if (values_.size() - values_used_ < values)
+    values_.resize(std::max({2 * values_.size(), values_used_ + values, size_t(1024)}));
 }
 
 std::vector<uint8_t> DeltaWriter::finish() {

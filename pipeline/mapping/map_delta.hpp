@@ -58,7 +58,6 @@ class DeltaWriter {
   uint32_t value_size_ = 1;
   uint32_t group_shift_ = 0;
   uint64_t low_mask_ = 0;
-  void grow();
   void make_room(size_t entries);  // for that many more entries of any key
   size_t count_ = 0;
   uint64_t last_key_ = 0;
