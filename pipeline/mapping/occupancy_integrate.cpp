@@ -8,6 +8,9 @@
 #include <cstring>
 #include <numeric>
 #include <string>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "pipeline/mapping/block_projection.hpp"
 #include "pipeline/mapping/map_delta.hpp"
@@ -446,9 +449,21 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
   auto uniform2 = [&](unsigned gi) {
     if (uni2[gi] < 0) {
       const int f = cube_first(gi);
+#if defined(__SSE2__)
+      // Its four rows of two voxels, 16 bytes each, against the first voxel twice: no branch
+      // on each comparison, which mispredicted.
+      const __m128i x = _mm_set1_epi64x(int64_t(std::bit_cast<uint64_t>(v[f])));
+      auto row = [&](int at) {
+        return _mm_cmpeq_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + at)), x);
+      };
+      const __m128i eq =
+          _mm_and_si128(_mm_and_si128(row(f), row(f + 8)), _mm_and_si128(row(f + 64), row(f + 72)));
+      uni2[gi] = int8_t(_mm_movemask_epi8(eq) == 0xFFFF);
+#else
       const Voxel& x = v[f];
       uni2[gi] = int8_t(x == v[f + 1] && x == v[f + 8] && x == v[f + 9] && x == v[f + 64] &&
                         x == v[f + 65] && x == v[f + 72] && x == v[f + 73]);
+#endif
     }
     return uni2[gi] == 1;
   };
@@ -504,8 +519,10 @@ void OccupancyMap::Impl::push_fine_group(uint64_t morton, uint32_t bi, uint32_t 
                                 .max_weight = config.colour_max_weight};
     std::array<uint64_t, kBlockVoxels>& coded = group_cells;
     code_background_cells(q, coded.data());
+    const size_t at = cells.size();
+    cells.resize(at + size_t(count));
     for (int k = 0; k < count; ++k)
-      cells.push_back({coded[size_t(k)], uint16_t(512 + index[size_t(k)])});
+      cells[at + size_t(k)] = {coded[size_t(k)], uint16_t(512 + index[size_t(k)])};
   }
   groups.push_back({morton, bi, first, uint32_t(cells.size()), n_changed});
 }
