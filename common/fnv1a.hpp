@@ -1,8 +1,10 @@
 // FNV-1a 64, the digest of every map delta, plan and history in semexp: one implementation.
 #pragma once
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 
 namespace semexp {
@@ -28,8 +30,13 @@ inline uint64_t fnv1a64(std::span<const uint8_t> bytes) {
 inline uint64_t fnv1a64_words(const uint8_t* data, size_t size, uint64_t h) {
   size_t i = 0;
   for (; i + 8 <= size; i += 8) {
-    uint64_t w = 0;
-    for (int k = 0; k < 8; ++k) w |= uint64_t(data[i + size_t(k)]) << (8 * k);
+    uint64_t w;
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(&w, data + i, 8);  // one load: GCC did not merge the byte loop into one
+    } else {
+      w = 0;
+      for (int k = 0; k < 8; ++k) w |= uint64_t(data[i + size_t(k)]) << (8 * k);
+    }
     h ^= w;
     h *= kFnv1a64Prime;
     h ^= h >> 29;
