@@ -9,6 +9,13 @@
 //
 // The @mcap/core baseline runs in node (tests/node/mcap/bench_mcap_core.js, after `npm ci` in
 // tests/node) on the same payload bytes, spawned from here; its timings are parsed from JSON.
+//
+// The "compress" rows time the compressors alone, on the payload cut into 4 MiB pieces: Debian's
+// libzstd and liblz4 here, the WebAssembly zstd and lz4js that the baseline compresses with
+// there. A writer cannot compress faster than its compressor, so the codec ratio bounds the
+// write ratio.
+#include <lz4frame.h>
+#include <zstd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +25,7 @@
 #include <ctime>
 #include <fstream>
 #include <memory>
+
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -122,6 +130,42 @@ double read_log(const std::string& path, uint64_t* bytes) {
   return now_s() - t0;
 }
 
+// The compressor alone, as the writer calls it, on `bytes` cut into 4 MiB pieces: best of 3.
+double compress_only(const std::vector<uint8_t>& bytes, Compression c) {
+  constexpr size_t kPiece = 4 << 20;
+  std::vector<uint8_t> out(
+      std::max(ZSTD_compressBound(kPiece), LZ4F_compressFrameBound(kPiece, nullptr)) + 4096);
+  ZSTD_CCtx* z = ZSTD_createCCtx();
+  ZSTD_CCtx_setParameter(z, ZSTD_c_compressionLevel, 1);
+  ZSTD_CCtx_setParameter(z, ZSTD_c_checksumFlag, 0);
+  double best = 1e9;
+  size_t sink = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    const double t0 = now_s();
+    for (size_t at = 0; at < bytes.size(); at += kPiece) {
+      const size_t n = std::min(kPiece, bytes.size() - at);
+      if (c == Compression::kZstd) {
+        const size_t r = ZSTD_compress2(z, out.data(), out.size(), bytes.data() + at, n);
+        if (ZSTD_isError(r)) std::exit((std::fprintf(stderr, "%s\n", ZSTD_getErrorName(r)), 2));
+        sink += r;
+      } else {
+        LZ4F_preferences_t prefs;
+        std::memset(&prefs, 0, sizeof prefs);
+        prefs.frameInfo.blockSizeID = LZ4F_max4MB;
+        prefs.frameInfo.blockMode = LZ4F_blockIndependent;
+        prefs.frameInfo.contentSize = n;
+        const size_t r = LZ4F_compressFrame(out.data(), out.size(), bytes.data() + at, n, &prefs);
+        if (LZ4F_isError(r)) std::exit((std::fprintf(stderr, "%s\n", LZ4F_getErrorName(r)), 2));
+        sink += r;
+      }
+    }
+    best = std::min(best, now_s() - t0);
+  }
+  ZSTD_freeCCtx(z);
+  if (sink == 0) std::exit((std::fprintf(stderr, "nothing compressed\n"), 2));
+  return best;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -132,14 +176,14 @@ int main(int argc, char** argv) {
 
   // The same payloads for the node baseline.
   const std::string payload = dir + "/semexp_bench_payload.bin";
+  std::vector<uint8_t> all;
+  for (const auto& f : frames) {
+    for (const auto* part : {&f.rgb, &f.depth, &f.mask})
+      all.insert(all.end(), part->begin(), part->end());
+  }
   {
     std::ofstream p(payload, std::ios::binary | std::ios::trunc);
-    for (const auto& f : frames) {
-      for (const auto* part : {&f.rgb, &f.depth, &f.mask}) {
-        p.write(reinterpret_cast<const char*>(part->data()),
-                static_cast<std::streamsize>(part->size()));
-      }
-    }
+    p.write(reinterpret_cast<const char*>(all.data()), static_cast<std::streamsize>(all.size()));
   }
   std::printf("payload: %d frames x (RGB8 + depth16 + mask16) 320x240 = %.1f MB\n", n, mb);
 
@@ -160,7 +204,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  std::printf("%-6s %-6s %12s %14s %8s %8s\n", "codec", "op", "semexp MB/s", "@mcap/core MB/s",
+  std::printf("%-6s %-8s %12s %14s %8s %8s\n", "codec", "op", "semexp MB/s", "@mcap/core MB/s",
               "ratio", "size MB");
   for (auto c : {Compression::kLz4, Compression::kZstd}) {
     const std::string name = compression_name(c);
@@ -176,10 +220,14 @@ int main(int argc, char** argv) {
     const double w = mb / wbest, r = mb / rbest;
     const double nw = node.contains(name) ? node[name]["write_mb_s"].get<double>() : 0.0;
     const double nr = node.contains(name) ? node[name]["read_mb_s"].get<double>() : 0.0;
-    std::printf("%-6s %-6s %12.0f %14.0f %8.2f %8.1f\n", name.c_str(), "write", w, nw,
+    std::printf("%-6s %-8s %12.0f %14.0f %8.2f %8.1f\n", name.c_str(), "write", w, nw,
                 nw > 0 ? w / nw : 0.0, size_mb);
-    std::printf("%-6s %-6s %12.0f %14.0f %8.2f\n", name.c_str(), "read", r, nr,
+    std::printf("%-6s %-8s %12.0f %14.0f %8.2f\n", name.c_str(), "read", r, nr,
                 nr > 0 ? r / nr : 0.0);
+    const double cw = mb / compress_only(all, c);
+    const double nc = node.contains(name) ? node[name]["codec_mb_s"].get<double>() : 0.0;
+    std::printf("%-6s %-8s %12.0f %14.0f %8.2f\n", name.c_str(), "compress", cw, nc,
+                nc > 0 ? cw / nc : 0.0);
   }
   return 0;
 }

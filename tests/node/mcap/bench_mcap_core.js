@@ -1,7 +1,9 @@
 // The @mcap/core baseline of bench/log/mcap_bench.cpp: writes the same frames with McapWriter
 // (zstd level 1 via @foxglove/wasm-zstd, lz4 frames via lz4js, 4 MiB chunks) to a file and reads
 // them back with McapIndexedReader + @mcap/support's decompression, on one thread.
-//   node bench_mcap_core.js PAYLOAD FRAMES DIR   -> {"lz4": {"write_mb_s", "read_mb_s"}, ...}
+// "codec_mb_s" times the compressor alone on the payload cut into 4 MiB pieces.
+//   node bench_mcap_core.js PAYLOAD FRAMES DIR   -> {"lz4": {"write_mb_s", "read_mb_s",
+//                                                    "codec_mb_s"}, ...}
 "use strict";
 const fs = require("node:fs");
 const path = require("node:path");
@@ -91,7 +93,20 @@ async function main() {
       if (n !== payload.byteLength) throw new Error(`read ${n} of ${payload.byteLength} bytes`);
       rbest = Math.min(rbest, t);
     }
-    out[name] = { write_mb_s: mb / wbest, read_mb_s: mb / rbest, size_mb: fs.statSync(file).size / 1e6 };
+    let cbest = Infinity;
+    for (let rep = 0; rep < 3; rep++) {
+      const t0 = cpu();
+      let n = 0;
+      for (let at = 0; at < payload.byteLength; at += 4 << 20) {
+        n += fn(payload.subarray(at, Math.min(payload.byteLength, at + (4 << 20)))).compressedData.byteLength;
+      }
+      cbest = Math.min(cbest, cpu() - t0);
+      if (n === 0) throw new Error("nothing compressed");
+    }
+    out[name] = {
+      write_mb_s: mb / wbest, read_mb_s: mb / rbest, codec_mb_s: mb / cbest,
+      size_mb: fs.statSync(file).size / 1e6,
+    };
   }
   console.log(JSON.stringify(out));
 }
