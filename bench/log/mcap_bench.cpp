@@ -12,8 +12,8 @@
 //
 // The "compress" rows time the compressors alone, on the payload cut into 4 MiB pieces: Debian's
 // libzstd and liblz4 here, the WebAssembly zstd and lz4js that the baseline compresses with
-// there. A writer cannot compress faster than its compressor, so the codec ratio bounds the
-// write ratio.
+// there. A writer is no faster than its compressor, so semexp's compress figure over the
+// baseline's write figure bounds the write ratio.
 #include <lz4frame.h>
 #include <zstd.h>
 #include <algorithm>
