@@ -2,10 +2,10 @@
 // keeping every intact record, and say what was lost (exit 0 nothing lost, 3 something lost).
 #include <CLI/CLI.hpp>
 
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cli/verb.hpp"
 #include "log/inspect.hpp"
@@ -20,27 +20,23 @@ const VerbRegistrar kRecover{Verb{
     [](CLI::App& sub) -> std::function<int()> {
       struct Args {
         std::string in, out, compression = "zstd";
+        bool keep_unverified = false;
       };
       auto a = std::make_shared<Args>();
       sub.add_option("IN", a->in, "damaged MCAP file")->required();
       sub.add_option("-o,--output", a->out, "recovered file to write")->required();
       sub.add_option("--compression", a->compression, "chunk compression of the output")
           ->check(CLI::IsMember({"none", "zstd", "lz4"}));
+      sub.add_flag("--keep-unverified", a->keep_unverified,
+                   "keep the messages of chunks whose CRC does not match (they may be altered)");
       return [a]() -> int {
-        std::error_code ec;
-        if (!std::filesystem::is_regular_file(a->in, ec)) {
-          std::cerr << "semexp: " << a->in << ": byte 0: no such file\n";
-          return kExitBadInput;
-        }
-        if (std::filesystem::exists(a->out, ec) && std::filesystem::equivalent(a->in, a->out, ec)) {
-          std::cerr << "semexp: " << a->out << ": byte 0: output is the input file\n";
-          return kExitBadInput;
-        }
-        mcap::WriterOptions options;  // empty profile: keep the input's
-        options.profile.clear();
-        options.compression = a->compression == "none"  ? mcap::Compression::kNone
-                              : a->compression == "lz4" ? mcap::Compression::kLz4
-                                                        : mcap::Compression::kZstd;
+        if (!output_is_not_input("recover", a->out, {a->in})) return kExitBadInput;
+        mcap::RecoverOptions options;
+        options.writer.profile.clear();  // keep the input's
+        options.writer.compression = a->compression == "none"  ? mcap::Compression::kNone
+                                     : a->compression == "lz4" ? mcap::Compression::kLz4
+                                                               : mcap::Compression::kZstd;
+        options.keep_unverified = a->keep_unverified;
         auto report = mcap::recover(a->in, a->out, options);
         if (!report.is_ok()) {
           std::cerr << "semexp: " << log::input_error(a->in, report.status()) << "\n";
@@ -60,9 +56,20 @@ const VerbRegistrar kRecover{Verb{
           std::cout << a->in << ": nothing lost\n";
           return kExitOk;
         }
-        std::cout << a->in << ": lost about " << r.messages_lost_estimate << " messages ("
-                  << r.chunks_damaged << " damaged chunks, " << r.bytes_discarded
-                  << " bytes discarded)\n";
+        std::vector<std::string> lost;
+        if (r.messages_lost_estimate > 0) {
+          lost.push_back("about " + std::to_string(r.messages_lost_estimate) + " messages");
+        }
+        if (r.chunks_damaged > 0)
+          lost.push_back(std::to_string(r.chunks_damaged) + " damaged chunks");
+        if (r.bytes_discarded > 0)
+          lost.push_back(std::to_string(r.bytes_discarded) + " damaged bytes");
+        if (r.unfinished) lost.push_back("whatever was written after its end (it was not closed)");
+        std::cout << a->in << ": lost ";
+        for (size_t i = 0; i < lost.size(); ++i) {
+          std::cout << (i == 0 ? "" : i + 1 == lost.size() ? " and " : ", ") << lost[i];
+        }
+        std::cout << "\n";
         return kExitPartial;
       };
     }}};

@@ -58,6 +58,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   wo.flush_interval_ns = 0;
   wo.compression = Compression::kNone;  // the readers are under test, not the compressors
   wo.chunk_size = 64 << 10;
-  (void)recover_buffer(bytes, "fuzz.mcap", &out, wo);
+  // Both ways with chunks whose CRC fails, by the input's length.
+  (void)recover_buffer(bytes, "fuzz.mcap", &out,
+                       {.writer = wo, .keep_unverified = bytes.size() % 2 == 1});
   return 0;
 }

@@ -454,6 +454,7 @@ struct Recovery {
   ByteBuffer buf;
   uint64_t chunk_bytes_kept = 0, chunk_messages_kept = 0;
   std::set<uint16_t> bad_channels;
+  bool keep_unverified = false;
 
   Location top() const { return Location{name, 0, -1}; }
   void note(uint64_t at, const std::string& what) {
@@ -492,12 +493,11 @@ struct Recovery {
   }
 
   // Parses and keeps a chunk's records; returns false when the chunk is unusable.
-  Result<bool> take_chunk(const Chunk& ch, uint64_t at, bool verified_only) {
+  Result<bool> take_chunk(const Chunk& ch, uint64_t at) {
     Status st =
         detail::decompress(ch.compression, ch.records, ch.uncompressed_size, &buf, top(), at);
     bool crc_ok =
         st.is_ok() && (ch.uncompressed_crc == 0 || detail::crc32(buf) == ch.uncompressed_crc);
-    if (verified_only && (!st || !crc_ok)) return false;
     if (!st) {
       note(at, st.message() + "; chunk dropped");
       return false;
@@ -516,6 +516,17 @@ struct Recovery {
       }
       recs.push_back(std::move(*r));
     }
+    if (!crc_ok && !keep_unverified) {
+      uint64_t n = 0;
+      for (const auto& r : recs) n += std::holds_alternative<Message>(r.value);
+      if (n == 0) n = estimate_messages(ch.records.size());
+      ++rep.chunks_damaged;
+      rep.messages_lost_estimate += n;
+      rep.bytes_discarded += ch.records.size();
+      note(at, "chunk CRC mismatch: its bytes are not what was written; its " + std::to_string(n) +
+                   " messages dropped (--keep-unverified keeps them)");
+      return true;
+    }
     uint64_t n = 0;
     for (const auto& r : recs) {
       if (auto* s = std::get_if<Schema>(&r.value)) {
@@ -531,7 +542,7 @@ struct Recovery {
       ++rep.chunks_damaged;
       if (!crc_ok) {
         note(at, "chunk CRC mismatch; " + std::to_string(n) +
-                     " messages kept that could not be verified");
+                     " messages kept that could not be verified (they may be altered)");
       }
     } else {
       ++rep.chunks_kept;
@@ -576,9 +587,11 @@ namespace {
 
 // `make_writer` opens the output once the input's header (profile) is known.
 Result<RecoveryReport> recover_impl(
-    std::shared_ptr<const FileBytes> file, WriterOptions options,
+    std::shared_ptr<const FileBytes> file, RecoverOptions ro,
     const std::function<Result<std::unique_ptr<Writer>>(const WriterOptions&)>& make_writer) {
+  WriterOptions& options = ro.writer;
   Recovery r;
+  r.keep_unverified = ro.keep_unverified;
   r.b = file->bytes();
   r.name = file->name();
   const auto& b = r.b;
@@ -647,7 +660,7 @@ Result<RecoveryReport> recover_impl(
           } else if constexpr (std::is_same_v<T, Message>) {
             st = r.add_message(rec, at);
           } else if constexpr (std::is_same_v<T, Chunk>) {
-            auto ok = r.take_chunk(rec, at, false);
+            auto ok = r.take_chunk(rec, at);
             if (!ok) {
               st = ok.status();
             } else if (!*ok) {
@@ -689,7 +702,12 @@ Result<RecoveryReport> recover_impl(
         *value);
     if (!st) return st;
   }
-  if (!ended) r.note(pos, "file has no DataEnd or footer (not closed); summary rebuilt");
+  if (!ended) {
+    r.rep.unfinished = true;
+    r.note(pos,
+           "the file ends here without a DataEnd or footer: its writer did not finish, and "
+           "whatever it wrote after this byte is not in the file; summary rebuilt");
+  }
   if (declared_messages && *declared_messages > r.rep.messages_kept) {
     r.rep.messages_lost_estimate =
         std::max(r.rep.messages_lost_estimate, *declared_messages - r.rep.messages_kept);
@@ -701,7 +719,7 @@ Result<RecoveryReport> recover_impl(
 }  // namespace
 
 Result<RecoveryReport> recover(const std::string& in_path, const std::string& out_path,
-                               WriterOptions options) {
+                               RecoverOptions options) {
   auto f = FileBytes::map(in_path);
   if (!f) return f.status();
   return recover_impl(std::move(*f), std::move(options),
@@ -709,7 +727,7 @@ Result<RecoveryReport> recover(const std::string& in_path, const std::string& ou
 }
 
 Result<RecoveryReport> recover_buffer(std::span<const uint8_t> in, const std::string& name,
-                                      std::vector<uint8_t>* out, WriterOptions options) {
+                                      std::vector<uint8_t>* out, RecoverOptions options) {
   auto f = FileBytes::own(std::vector<uint8_t>(in.begin(), in.end()), name);
   return recover_impl(std::move(f), std::move(options),
                       [&](const WriterOptions& o) -> Result<std::unique_ptr<Writer>> {

@@ -118,7 +118,7 @@ TEST(Recover, CleanFileIsLosslessAndEqual) {
   auto file = small_log(&sent, Compression::kLz4);
   const std::string in = test::temp_path("clean_in.mcap"), out = test::temp_path("clean_out.mcap");
   put_file(in, file);
-  auto rep = recover(in, out, WriterOptions{});
+  auto rep = recover(in, out, RecoverOptions{});
   ASSERT_TRUE(rep) << rep.status().message();
   EXPECT_TRUE(rep->lossless()) << (rep->notes.empty() ? "" : rep->notes[0]);
   EXPECT_EQ(rep->messages_kept, sent.size());
@@ -157,15 +157,11 @@ TEST(Recover, TruncationAtEveryByteKeepsEveryWholeChunk) {
     }
   }
   ASSERT_GE(pieces.size(), 3u);
-  std::set<uint64_t> boundaries = {8};  // just the magic: nothing to lose
-  uint64_t header_end = 0, data_end_end = 0;
+  uint64_t data_end_end = 0;
   {
     RecordReader rr(file, "f", {.expand_chunks = false});
     Record rec;
     while (*rr.next(&rec)) {
-      boundaries.insert(rec.offset);
-      if (rec.opcode == static_cast<uint8_t>(Opcode::kHeader))
-        header_end = rec.offset + 9 + rec.length;
       if (rec.opcode == static_cast<uint8_t>(Opcode::kDataEnd))
         data_end_end = rec.offset + 9 + rec.length;
     }
@@ -179,7 +175,7 @@ TEST(Recover, TruncationAtEveryByteKeepsEveryWholeChunk) {
       if (!more || !*more) break;
     }
     std::vector<uint8_t> out;
-    auto rep = recover_buffer(f, "cut.mcap", &out, WriterOptions{});
+    auto rep = recover_buffer(f, "cut.mcap", &out, RecoverOptions{});
     if (cut < 8) {
       EXPECT_FALSE(rep) << cut;
       continue;
@@ -195,11 +191,45 @@ TEST(Recover, TruncationAtEveryByteKeepsEveryWholeChunk) {
     for (const auto& m : test::read_all(*r)) got.insert(m.seq);
     EXPECT_EQ(got, want) << "cut at " << cut;
     EXPECT_EQ(rep->messages_kept, want.size()) << cut;
-    // Lossless exactly when the cut leaves no partial record in the data section.
-    const bool clean_cut =
-        cut >= data_end_end || (boundaries.count(cut) && (cut == 8 || cut >= header_end));
-    EXPECT_EQ(rep->lossless(), clean_cut) << "cut at " << cut;
+    // Lossless exactly when the whole data section is kept: a file cut before its DataEnd was
+    // not finished, even when the cut falls between records, and what followed it is lost.
+    EXPECT_EQ(rep->lossless(), cut >= data_end_end) << "cut at " << cut;
+    EXPECT_EQ(rep->unfinished, cut < data_end_end) << "cut at " << cut;
     EXPECT_TRUE(check_bytes(out, "o").empty()) << cut << ": " << dump(check_bytes(out, "o"));
+  }
+}
+
+// A chunk whose CRC does not match holds bytes that are not what was written: its messages are
+// dropped and counted lost, unless the caller asks to keep them.
+TEST(Recover, DropsChunksWhoseCrcFailsUnlessAskedToKeepThem) {
+  std::vector<Sent> sent;
+  auto file = small_log(&sent, Compression::kNone);
+  auto r = Reader::open_buffer(file);
+  ASSERT_TRUE(r);
+  const auto idx = r->chunk_indexes();
+  ASSERT_GE(idx.size(), 3u);
+  uint64_t in_second = 0;
+  {
+    RecordReader rr(file, "f", {.expand_chunks = true, .report_chunks = false});
+    Record rec;
+    while (*rr.next(&rec)) {
+      in_second += std::holds_alternative<Message>(rec.value) &&
+                   rec.chunk_offset == idx[1].chunk_start_offset;
+    }
+  }
+  ASSERT_GT(in_second, 0u);
+  file[idx[1].chunk_start_offset + idx[1].chunk_length - 5] ^= 0x40;  // a payload byte
+  for (bool keep : {false, true}) {
+    std::vector<uint8_t> out;
+    auto rep = recover_buffer(file, "crc.mcap", &out, {.keep_unverified = keep});
+    ASSERT_TRUE(rep) << rep.status().message();
+    EXPECT_FALSE(rep->lossless());
+    EXPECT_EQ(rep->chunks_damaged, 1u);
+    EXPECT_EQ(rep->messages_kept, keep ? sent.size() : sent.size() - in_second);
+    EXPECT_EQ(rep->messages_lost_estimate, keep ? 0u : in_second);
+    ASSERT_FALSE(rep->notes.empty());
+    EXPECT_NE(rep->notes[0].find("CRC mismatch"), std::string::npos) << rep->notes[0];
+    EXPECT_TRUE(check_bytes(out, "o").empty()) << dump(check_bytes(out, "o"));
   }
 }
 
@@ -214,7 +244,7 @@ TEST(Recover, ResynchronisesAfterGarbageInTheMiddle) {
   for (uint64_t i = 0; i < 20; ++i) file[idx[1].chunk_start_offset + i] = 0xEE;
   const std::string in = test::temp_path("mid_in.mcap"), out = test::temp_path("mid_out.mcap");
   put_file(in, file);
-  auto rep = recover(in, out, WriterOptions{});
+  auto rep = recover(in, out, RecoverOptions{});
   ASSERT_TRUE(rep) << rep.status().message();
   EXPECT_FALSE(rep->lossless());
   EXPECT_GT(rep->bytes_discarded, 0u);
@@ -290,7 +320,7 @@ TEST(Recover, SigkillLosesNothingThatWasFlushed) {
     int status = 0;
     ::waitpid(pid, &status, 0);
     ASSERT_TRUE(any) << "trial " << trial << ": child reported nothing (status " << status << ")";
-    auto rep = recover(path, out, WriterOptions{});
+    auto rep = recover(path, out, RecoverOptions{});
     ASSERT_TRUE(rep) << rep.status().message();
     auto r = Reader::open(out);
     ASSERT_TRUE(r) << r.status().message();
