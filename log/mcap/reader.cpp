@@ -290,7 +290,46 @@ Status Reader::load() {
   }
   indexed_ = summary_ok_ && !chunks_.empty() && channels_complete;
   if (!indexed_) return scan();
+  find_loose_messages(data_start);
   return {};
+}
+
+// A file with chunks may also hold messages outside them, which no index lists. The data
+// section's records are walked by their headers (a chunk is stepped over whole, unread) and each
+// message record found is kept; a record that runs past the summary ends the walk, with a
+// warning.
+void Reader::find_loose_messages(uint64_t data_start) {
+  const auto b = bytes();
+  const Location top{name(), 0, -1};
+  const uint64_t end = footer_->summary_start;
+  uint64_t pos = data_start;
+  while (pos < end) {
+    if (end - pos < 9) {
+      warnings_.push_back(top.at(pos) + ": data section record header needs 9 bytes");
+      break;
+    }
+    const uint8_t op = b[pos];
+    uint64_t len = 0;
+    std::memcpy(&len, b.data() + pos + 1, 8);
+    if (len > end - pos - 9) {
+      warnings_.push_back(top.at(pos) + ": " + opcode_name(op) + " record length " +
+                          std::to_string(len) + " runs past the summary at byte " +
+                          std::to_string(end));
+      break;
+    }
+    if (op == static_cast<uint8_t>(Opcode::kDataEnd)) break;
+    if (op == static_cast<uint8_t>(Opcode::kMessage)) {
+      auto v = detail::parse_record(op, b.subspan(pos + 9, static_cast<size_t>(len)), top, pos + 9);
+      if (!v) {
+        warnings_.push_back(v.status().message() + "; message skipped");
+      } else {
+        loose_.push_back({std::get<Message>(*v).log_time, pos});
+      }
+    }
+    pos += 9 + len;
+  }
+  std::stable_sort(loose_.begin(), loose_.end(),
+                   [](const Loose& a, const Loose& b) { return a.log_time < b.log_time; });
 }
 
 Status Reader::read_summary() {
@@ -507,12 +546,16 @@ Status Reader::read_messages(const ReadOptions& options,
     auto it = schemas_.find(c->schema_id);
     return it == schemas_.end() ? nullptr : &it->second;
   };
-  auto in_range = [&](uint64_t t) { return t >= options.start && t < options.end; };
+  const bool no_end = options.end == UINT64_MAX;
+  auto in_range = [&](uint64_t t) { return t >= options.start && (no_end || t < options.end); };
 
   // Chunks that may hold wanted messages, by start time.
   std::vector<const ChunkIndex*> blocks;
   for (const auto& ci : chunks_) {
-    if (ci.message_end_time < options.start || ci.message_start_time >= options.end) continue;
+    if (ci.message_end_time < options.start ||
+        !in_range(std::max(ci.message_start_time, options.start))) {
+      continue;
+    }
     if (!options.topics.empty() && !ci.message_index_offsets.empty()) {
       bool any = false;
       for (const auto& [id, off] : ci.message_index_offsets) any = any || is_wanted(id);

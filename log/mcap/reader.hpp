@@ -143,7 +143,7 @@ class Reader {
 
   struct ReadOptions {
     std::vector<std::string> topics;       // empty = all
-    uint64_t start = 0, end = UINT64_MAX;  // log_time in [start, end)
+    uint64_t start = 0, end = UINT64_MAX;  // log_time in [start, end); UINT64_MAX: no end
   };
   // Messages in log-time order (ties in file order). Return false from on_message to stop.
   Status read_messages(const ReadOptions& options,
@@ -157,6 +157,7 @@ class Reader {
   Status load();
   Status read_summary();
   Status scan();
+  void find_loose_messages(uint64_t data_start);
 
   std::shared_ptr<const FileBytes> file_;
   Header header_;
@@ -169,7 +170,7 @@ class Reader {
   std::vector<ChunkIndex> chunks_;
   std::vector<AttachmentIndex> attachment_indexes_;
   std::vector<MetadataIndex> metadata_indexes_;
-  std::vector<Loose> loose_;  // messages outside chunks (scan mode), sorted by time
+  std::vector<Loose> loose_;  // messages outside chunks, sorted by time
   std::vector<std::string> warnings_;
 };
 
