@@ -203,7 +203,8 @@ const VerbRegistrar kCampaign{Verb{
       sub.add_option("--methods", a->methods, "semantic,classic");
       sub.add_option("--seeds", a->seeds, "Seeds, e.g. 1-5 or 1,3,7");
       sub.add_option("--config", a->config, "Run configuration (YAML) for every flight");
-      sub.add_option("--max-time", a->max_time, "Maximum simulated time per flight, seconds");
+      sub.add_option("--max-time", a->max_time, "Maximum simulated time per flight, seconds")
+          ->check(positive());
       sub.add_option("-j", a->jobs, "Flights at once");
       sub.add_option("-o,--output", a->output, "Campaign folder")->required();
       return [a] { return run_campaign(*a); };

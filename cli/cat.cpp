@@ -32,8 +32,9 @@ const VerbRegistrar kCat{Verb{
       auto a = std::make_shared<Args>();
       sub.add_option("FILE", a->file, "MCAP file")->required();
       sub.add_option("--topic", a->topics, "only this topic (repeatable)");
-      sub.add_option("--start", a->start, "first log time, ns (inclusive)");
-      sub.add_option("--end", a->end, "last log time, ns (exclusive)");
+      sub.add_option("--start", a->start, "first log time, ns (inclusive)")
+          ->check(unsigned_integer());
+      sub.add_option("--end", a->end, "last log time, ns (exclusive)")->check(unsigned_integer());
       return [a]() -> int {
         log::silence_protobuf_logging();
         auto reader = mcap::Reader::open(a->file);

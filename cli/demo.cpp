@@ -155,7 +155,7 @@ const VerbRegistrar kDemo{
            sub.add_option("--scene", a->scene, "Scene (default: the bundled AWS small house)");
            sub.add_option("--max-time", a->max_time, "Simulated seconds of exploration")
                ->check(CLI::PositiveNumber);
-           sub.add_option("--seed", a->seed, "Run seed");
+           sub.add_option("--seed", a->seed, "Run seed")->check(unsigned_integer());
            return [a] { return run_demo(*a); };
          }}};
 

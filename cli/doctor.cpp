@@ -3,8 +3,6 @@
 #include <CLI/CLI.hpp>
 
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -12,6 +10,7 @@
 #include "cli/verb.hpp"
 #include "log/inspect.hpp"
 #include "log/mcap/check.hpp"
+#include "log/mcap/reader.hpp"
 #include "log/mcap/records.hpp"
 
 namespace semexp::cli {
@@ -20,14 +19,10 @@ namespace {
 // Whether `path` is a readable file that starts with the MCAP magic: anything else is bad
 // input (exit 2), not a damaged log (exit 1).
 Status check_is_mcap(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return error(ErrorCode::kNotFound, "byte 0: no such file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  char magic[sizeof mcap::kMagic] = {};
-  in.read(magic, sizeof magic);
-  if (!in || std::memcmp(magic, mcap::kMagic, sizeof magic) != 0) {
+  auto file = mcap::FileBytes::map(path);  // says why a path cannot be read
+  if (!file) return file.status();
+  const auto b = (*file)->bytes();
+  if (b.size() < sizeof mcap::kMagic || std::memcmp(b.data(), mcap::kMagic, sizeof mcap::kMagic)) {
     return error(ErrorCode::kBadInput, "byte 0: not an MCAP file (no magic)");
   }
   return Status::ok();

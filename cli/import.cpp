@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/verb.hpp"
+#include "common/read_file.hpp"
 #include "pipeline/config_yaml.hpp"
 #include "recorder/tum_import.hpp"
 
@@ -33,14 +34,12 @@ int run_import(const ImportArgs& a) {
   base.camera.cx = a.cx;
   base.camera.cy = a.cy;
   if (!a.pipeline_config.empty()) {
-    std::ifstream in(a.pipeline_config, std::ios::binary);
-    if (!in) {
-      std::cerr << "semexp import: " << a.pipeline_config << ": cannot open\n";
+    auto text = read_file(a.pipeline_config);
+    if (!text) {
+      std::cerr << "semexp import: " << text.status().message() << "\n";
       return kExitBadInput;
     }
-    std::ostringstream text;
-    text << in.rdbuf();
-    auto c = pipeline::parse_pipeline_config(text.str(), a.pipeline_config, base);
+    auto c = pipeline::parse_pipeline_config(*text, a.pipeline_config, base);
     if (!c) {
       std::cerr << "semexp import: " << c.status().message() << "\n";
       return kExitBadInput;
@@ -53,13 +52,13 @@ int run_import(const ImportArgs& a) {
   }
   o.pipeline = base;
   if (!a.mask_classes.empty()) {
-    std::ifstream in(a.mask_classes);
-    if (!in) {
-      std::cerr << "semexp import: " << a.mask_classes << ": cannot open\n";
+    auto text = read_file(a.mask_classes);
+    if (!text) {
+      std::cerr << "semexp import: " << text.status().message() << "\n";
       return kExitBadInput;
     }
     try {
-      const auto j = nlohmann::json::parse(in);
+      const auto j = nlohmann::json::parse(*text);
       if (!j.is_object()) throw std::runtime_error("expected an object of id: class");
       for (const auto& [k, v] : j.items()) {
         size_t used = 0;
@@ -72,6 +71,9 @@ int run_import(const ImportArgs& a) {
       std::cerr << "semexp import: " << a.mask_classes << ": " << e.what() << "\n";
       return kExitBadInput;
     }
+  }
+  if (!output_is_not_input("import", a.output, {a.pipeline_config, a.mask_classes})) {
+    return kExitBadInput;
   }
   auto r = recorder::import_tum(a.dir, a.output, o);
   if (!r) {
@@ -92,9 +94,11 @@ const VerbRegistrar kImport{Verb{
       tum->add_option("DIR", a->dir, "Sequence folder (rgb.txt, depth.txt, groundtruth.txt)")
           ->required();
       tum->add_option("-o,--output", a->output, "The log to write (.mcap)")->required();
-      tum->add_option("--masks", a->masks, "Folder of instance id PNGs named like the depth");
+      tum->add_option("--masks", a->masks, "Folder of instance id PNGs named like the depth")
+          ->check(CLI::ExistingDirectory);
       tum->add_option("--mask-classes", a->mask_classes, "JSON {\"id\": \"class\"} for the masks");
-      tum->add_option("--depth-scale", a->depth_scale, "Depth PNG units per metre (TUM: 5000)");
+      tum->add_option("--depth-scale", a->depth_scale, "Depth PNG units per metre (TUM: 5000)")
+          ->check(positive());
       tum->add_option("--width", a->width);
       tum->add_option("--height", a->height);
       tum->add_option("--fx", a->fx);

@@ -22,6 +22,9 @@ struct MetricsArgs {
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 int run_metrics(const MetricsArgs& a) {
+  for (const auto& out : {a.output, a.json_out}) {
+    if (!out.empty() && !output_is_not_input("metrics", out, {a.file, a.gt})) return kExitBadInput;
+  }
   metrics::LogMetricsOptions o;
   o.gt_scene = a.gt;
   o.every_s = a.every;
@@ -72,7 +75,7 @@ const VerbRegistrar kMetrics{
            sub.add_option("FILE", a->file, "The log (.mcap)")->required();
            sub.add_option("--gt", a->gt, "Ground-truth scene (default: the one the log names)");
            sub.add_option("--every", a->every, "Series interval, seconds of log time")
-               ->check(CLI::PositiveNumber);
+               ->check(positive());
            sub.add_flag("--json", a->json, "Print the final values and the series as JSON");
            sub.add_option("-o,--output", a->output, "Write the series as CSV");
            sub.add_option("--metrics-json", a->json_out, "Write metrics.json (for semexp report)");

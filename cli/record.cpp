@@ -26,6 +26,7 @@ struct RecordArgs {
 };
 
 int run_record(const RecordArgs& a) {
+  if (!output_is_not_input("record", a.output, {a.config, a.scene})) return kExitBadInput;
   std::optional<recorder::Method> method;
   if (!a.method.empty()) {
     auto m = recorder::parse_method(a.method);
@@ -108,9 +109,9 @@ const VerbRegistrar kRecord{Verb{
       sub.add_option("--config", a->config, "Run configuration (YAML)");
       sub.add_option("--method", a->method, "semantic or classic (the paper's baseline)")
           ->check(CLI::IsMember({"semantic", "classic"}));
-      sub.add_option("--seed", a->seed, "Run seed")->each([a](const std::string&) {
-        a->seed_set = true;
-      });
+      sub.add_option("--seed", a->seed, "Run seed")
+          ->check(unsigned_integer())
+          ->each([a](const std::string&) { a->seed_set = true; });
       sub.add_option("--max-time", a->max_time, "Maximum simulated time, seconds")
           ->each([a](const std::string&) { a->max_time_set = true; });
       sub.add_flag("--quiet", a->quiet, "No progress lines");

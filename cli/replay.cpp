@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/verb.hpp"
+#include "common/read_file.hpp"
 #include "replay/replayer.hpp"
 
 namespace semexp::cli {
@@ -23,16 +24,19 @@ struct ReplayArgs {
 int run_replay(const ReplayArgs& a) {
   replay::ReplayOptions o;
   o.verify = a.verify;
-  if (a.until >= 0) o.until_ns = uint64_t(std::llround(a.until * 1e9));
+  if (a.until >= 0) {
+    o.until_ns = a.until * 1e9 >= 9e18 ? UINT64_MAX : uint64_t(std::llround(a.until * 1e9));
+  }
+  if (!a.output.empty() && !output_is_not_input("replay", a.output, {a.file, a.config})) {
+    return kExitBadInput;
+  }
   if (!a.config.empty()) {
-    std::ifstream in(a.config, std::ios::binary);
-    if (!in) {
-      std::cerr << "semexp replay: " << a.config << ": cannot open the configuration\n";
+    auto text = read_file(a.config);
+    if (!text) {
+      std::cerr << "semexp replay: " << text.status().message() << "\n";
       return kExitBadInput;
     }
-    std::ostringstream text;
-    text << in.rdbuf();
-    o.config_yaml = text.str();
+    o.config_yaml = std::move(*text);
     o.config_source = a.config;
     if (a.output.empty()) {
       std::cerr << "semexp replay: --config needs -o NEW.mcap (the what-if log to write)\n";
@@ -93,7 +97,8 @@ const VerbRegistrar kReplay{Verb{
       auto a = std::make_shared<ReplayArgs>();
       sub.add_option("FILE", a->file, "The log (.mcap)")->required();
       sub.add_flag("--verify", a->verify, "Compare every map delta and plan with the logged one");
-      sub.add_option("--until", a->until, "Stop after this log time, seconds");
+      sub.add_option("--until", a->until, "Stop after this log time, seconds")
+          ->check(non_negative());
       sub.add_option("--config", a->config,
                      "Pipeline YAML (keys of a run config's pipeline: section) for a what-if run");
       sub.add_option("-o,--output", a->output, "Write a new log of the replayed run");

@@ -112,7 +112,7 @@ const VerbRegistrar kSimVerb{Verb{
           "render", "Render one RGB-D frame from a body pose: rgb, depth (mm), instance ids");
       render->add_option("SCENE", o->scene, "Scene folder or file")->required();
       render->add_option("--pose", o->pose, "Body pose x,y,z,yaw (metres, radians)")->required();
-      render->add_option("--seed", o->seed, "Noise seed (default 0)");
+      render->add_option("--seed", o->seed, "Noise seed (default 0)")->check(unsigned_integer());
       render->add_option("--frame", o->frame, "Frame index for the noise (default 0)");
       render->add_option("-o,--output", o->out, "Output folder")->required();
       render->add_flag("--no-noise", o->no_noise, "Exact depth");

@@ -6,12 +6,14 @@
 // (file, log, config, command line), 3 partial success (e.g. recover lost records).
 
 #include <functional>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
 namespace CLI {
 class App;
-}
+class Validator;
+}  // namespace CLI
 
 namespace semexp::cli {
 
@@ -29,6 +31,17 @@ struct Verb {
 };
 
 std::vector<Verb>& verb_registry();
+
+// Option checks shared by the verbs (cli/checks.cpp). CLI11 alone converts "-1" and values past
+// 2^64 - 1 into an unsigned option without a word, and lets NaN through its number checks.
+const CLI::Validator& unsigned_integer();  // digits only, at most 2^64 - 1
+const CLI::Validator& non_negative();      // a finite number >= 0
+const CLI::Validator& positive();          // a finite number > 0
+
+// Whether `out` may be written: false, with an error line from `verb`, when it names one of
+// `inputs` (also through another path or a link), since writing it would destroy that input.
+bool output_is_not_input(const std::string& verb, const std::string& out,
+                         std::initializer_list<std::string> inputs);
 
 struct VerbRegistrar {
   explicit VerbRegistrar(Verb verb) { verb_registry().push_back(std::move(verb)); }

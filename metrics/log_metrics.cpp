@@ -1,6 +1,7 @@
 #include "metrics/log_metrics.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "log/log_reader.hpp"
@@ -87,6 +88,19 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   }
   auto reader = log::LogReader::open(log_path);
   if (!reader) return reader.status();
+  // Each sample evaluates the whole reconstruction (seconds on a house): a series is bounded.
+  constexpr double kMaxSamples = 1000;
+  if (const auto& st = reader->mcap().statistics();
+      st && st->message_end_time > st->message_start_time) {
+    const double span_s = double(st->message_end_time - st->message_start_time) / 1e9;
+    if (span_s / options.every_s > kMaxSamples) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "--every %g s: %.1f s of log would give %.0f samples; at most %.0f",
+                    options.every_s, span_s, span_s / options.every_s, kMaxSamples);
+      return error(ErrorCode::kInvalidArgument, buf);
+    }
+  }
   const auto& info = reader->run_info();
   const std::string scene_path = options.gt_scene.empty() ? info.scene_name() : options.gt_scene;
   if (scene_path.empty()) {
@@ -125,7 +139,9 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   m.run.log_sha256 = *sha;
   m.run.log = log_path;
 
-  const uint64_t every_ns = uint64_t(std::llround(options.every_s * 1e9));
+  const uint64_t every_ns = options.every_s >= 9e9
+                                ? UINT64_MAX / 2
+                                : std::max<uint64_t>(1, std::llround(options.every_s * 1e9));
   uint64_t next_ns = 0, last_ns = 0;
   bool pending = false;  // the map changed since the last sample
   Status failure;
@@ -151,7 +167,7 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
         last_ns = call.time_ns;
         pending = true;
         if (call.time_ns >= next_ns) {
-          while (next_ns <= call.time_ns) next_ns += every_ns;
+          next_ns = call.time_ns / every_ns * every_ns + every_ns;  // the next multiple after it
           return sample(p, call.time_ns);
         }
         return true;

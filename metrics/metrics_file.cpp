@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "common/read_file.hpp"
+
 namespace semexp::metrics {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -162,11 +164,9 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
 }
 
 Result<RunMetrics> read_metrics_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return error(ErrorCode::kNotFound, path.string() + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_metrics_json(ss.str(), path.string());
+  auto text = read_file(path.string());
+  if (!text) return text.status();
+  return parse_metrics_json(*text, path.string());
 }
 
 Status write_metrics_file(const std::filesystem::path& path, const RunMetrics& m) {

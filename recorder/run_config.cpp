@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/config_binding.hpp"
+#include "common/read_file.hpp"
 #include "pipeline/config_describe.hpp"
 
 namespace semexp::sim {
@@ -196,11 +197,9 @@ Result<RunConfig> parse_run_config(const std::string& yaml_text, const std::stri
 }
 
 Result<RunConfig> load_run_config(const std::string& path, std::optional<Method> method) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return error(ErrorCode::kNotFound, path + ": cannot open the configuration");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_run_config(text.str(), path, method);
+  auto text = read_file(path);
+  if (!text) return text.status();
+  return parse_run_config(*text, path, method);
 }
 
 std::string to_yaml(const RunConfig& config) {

@@ -191,8 +191,8 @@ Status CameraConfig::validate() const {
   auto bad = [](const std::string& field, const std::string& why) {
     return Status(ErrorCode::kInvalidArgument, "CameraConfig." + field + ": " + why);
   };
-  if (width <= 0 || width > 16384) return bad("width", "must be in [1, 16384]");
-  if (height <= 0 || height > 16384) return bad("height", "must be in [1, 16384]");
+  if (width <= 0 || width > 4096) return bad("width", "must be in [1, 4096]");
+  if (height <= 0 || height > 4096) return bad("height", "must be in [1, 4096]");
   if (!(fx > 0) || !std::isfinite(fx)) return bad("fx", "must be positive");
   if (!(fy > 0) || !std::isfinite(fy)) return bad("fy", "must be positive");
   if (!std::isfinite(cx)) return bad("cx", "must be finite");

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/read_file.hpp"
 #include "sim/ply.hpp"
 #include "sim/scene.hpp"
 #include "sim/sha256.hpp"
@@ -21,18 +22,7 @@ namespace semexp::sim {
 namespace fs = std::filesystem;
 namespace {
 
-Result<std::string> read_bytes(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    return Status(ErrorCode::kNotFound, path + ": no such file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status(ErrorCode::kIo, path + ": cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return Status(ErrorCode::kIo, path + ": read error");
-  return ss.str();
-}
+Result<std::string> read_bytes(const std::string& path) { return read_file(path); }
 
 std::string lower(std::string s) {
   for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));

@@ -40,7 +40,7 @@ Status MavConfig::validate() const {
   if (!positive(a_max)) return bad("a_max", "must be positive");
   if (!positive(yaw_acc_max)) return bad("yaw_acc_max", "must be positive");
   if (!(std::isfinite(radius) && radius >= 0)) return bad("radius", "must be >= 0");
-  if (!positive(rate_hz)) return bad("rate_hz", "must be positive");
+  if (!positive(rate_hz) || rate_hz > 10000.0f) return bad("rate_hz", "must be in (0, 10000]");
   if (!positive(pass_radius)) return bad("pass_radius", "must be positive");
   if (!positive(goal_tolerance)) return bad("goal_tolerance", "must be positive");
   if (!positive(yaw_tolerance)) return bad("yaw_tolerance", "must be positive");

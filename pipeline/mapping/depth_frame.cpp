@@ -23,16 +23,22 @@ Status validate(const PinholeCamera& camera) {
   auto bad = [](const char* field, const std::string& why) {
     return error(ErrorCode::kInvalidArgument, std::string("camera.") + field + ": " + why);
   };
-  if (camera.width <= 0 || camera.width > 65536)
-    return bad("width", "must be in [1, 65536], got " + std::to_string(camera.width));
-  if (camera.height <= 0 || camera.height > 65536)
-    return bad("height", "must be in [1, 65536], got " + std::to_string(camera.height));
-  if (!(std::isfinite(camera.fx) && camera.fx > 0))
-    return bad("fx", "must be > 0, got " + fmt(camera.fx));
-  if (!(std::isfinite(camera.fy) && camera.fy > 0))
-    return bad("fy", "must be > 0, got " + fmt(camera.fy));
-  if (!std::isfinite(camera.cx)) return bad("cx", "must be finite, got " + fmt(camera.cx));
-  if (!std::isfinite(camera.cy)) return bad("cy", "must be finite, got " + fmt(camera.cy));
+  // Sizes up to 4096 (an RGB-D sensor's images are far smaller; larger ones took minutes per
+  // frame), focal lengths of at least a pixel, and a principal point within an image's size of
+  // the image: beyond these no camera is plausible, and the frustum's extent grows without bound.
+  if (camera.width <= 0 || camera.width > 4096)
+    return bad("width", "must be in [1, 4096], got " + std::to_string(camera.width));
+  if (camera.height <= 0 || camera.height > 4096)
+    return bad("height", "must be in [1, 4096], got " + std::to_string(camera.height));
+  if (!(camera.fx >= 1 && camera.fx <= 1e6))
+    return bad("fx", "must be in [1, 1e6] pixels, got " + fmt(camera.fx));
+  if (!(camera.fy >= 1 && camera.fy <= 1e6))
+    return bad("fy", "must be in [1, 1e6] pixels, got " + fmt(camera.fy));
+  const double w = camera.width, h = camera.height;
+  if (!(camera.cx >= -w && camera.cx <= 2.0 * w))
+    return bad("cx", "must be in [-width, 2 width], got " + fmt(camera.cx));
+  if (!(camera.cy >= -h && camera.cy <= 2.0 * h))
+    return bad("cy", "must be in [-height, 2 height], got " + fmt(camera.cy));
   if (!(std::isfinite(camera.d_min) && camera.d_min >= 0))
     return bad("d_min", "must be >= 0, got " + fmt(camera.d_min));
   if (!(std::isfinite(camera.d_max) && camera.d_max > camera.d_min))

@@ -16,8 +16,8 @@ Status DepthHistoryConfig::validate() const {
   };
   if (!std::isfinite(cell_size) || cell_size < 0.01f || cell_size > 1000.0f)
     return bad("cell_size must be in [0.01, 1000] m");
-  if (width < 1 || width > 4096) return bad("width must be in [1, 4096]");
-  if (height < 1 || height > 4096) return bad("height must be in [1, 4096]");
+  if (width < 1 || width > 1024) return bad("width must be in [1, 1024]");
+  if (height < 1 || height > 1024) return bad("height must be in [1, 1024]");
   if (!std::isfinite(vertical_fov) || vertical_fov <= 0.0f ||
       vertical_fov > float(std::numbers::pi))
     return bad("vertical_fov must be in (0, pi] rad");

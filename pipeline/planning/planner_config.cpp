@@ -54,18 +54,21 @@ Status PlannerConfig::validate() const {
   if (!sampling_bounds.isEmpty() &&
       (!sampling_bounds.min().allFinite() || !sampling_bounds.max().allFinite()))
     return bad("sampling_bounds", "must be finite or empty", 0);
-  if (ompl_iterations <= 0) return bad("ompl_iterations", "must be >= 1", ompl_iterations);
-  if (ompl_iterations_per_candidate <= 0)
-    return bad("ompl_iterations_per_candidate", "must be >= 1", ompl_iterations_per_candidate);
+  if (ompl_iterations <= 0 || ompl_iterations > 1'000'000)
+    return bad("ompl_iterations", "must be in [1, 1000000]", ompl_iterations);
+  if (ompl_iterations_per_candidate <= 0 || ompl_iterations_per_candidate > 1'000'000) {
+    return bad("ompl_iterations_per_candidate", "must be in [1, 1000000]",
+               ompl_iterations_per_candidate);
+  }
   if (!(goal_bias >= 0 && goal_bias <= 1)) return bad("goal_bias", "must be in [0, 1]", goal_bias);
   if (path_mode != PathMode::kSharedTree && path_mode != PathMode::kPerCandidate)
     return bad("path_mode", "unknown value", int(path_mode));
   if (time_model != TravelTimeModel::kMax && time_model != TravelTimeModel::kSum)
     return bad("time_model", "unknown value", int(time_model));
-  if (gain_width < 1 || gain_width > 4096)
-    return bad("gain_width", "must be in [1, 4096]", gain_width);
-  if (gain_height < 1 || gain_height > 4096)
-    return bad("gain_height", "must be in [1, 4096]", gain_height);
+  if (gain_width < 1 || gain_width > 1024)
+    return bad("gain_width", "must be in [1, 1024]", gain_width);
+  if (gain_height < 1 || gain_height > 1024)
+    return bad("gain_height", "must be in [1, 1024]", gain_height);
   constexpr double kTwoPi = 6.283185307179586;
   if (horizontal_fov > kTwoPi) return bad("horizontal_fov", "must be <= 2 pi", horizontal_fov);
   if (vertical_fov >= kTwoPi / 2) return bad("vertical_fov", "must be < pi", vertical_fov);

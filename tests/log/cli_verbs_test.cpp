@@ -282,5 +282,48 @@ TEST(LogCliRecover, TruncatedFileGivesValidFileAndExit3) {
   EXPECT_EQ(same.code, 2);
 }
 
+// An output that names an input (also through another path) is refused before anything is
+// written: replay -o over its own log once truncated it under its own reader.
+TEST(LogCliBadInput, OutputOverAnInputIsRefusedAndTheInputKept) {
+  const auto fixture = read_bytes(kFixtureV1Path);
+  const std::string log = temp_path("input.mcap");
+  write_bytes(log, fixture);
+  const std::string same = std::filesystem::path(log).parent_path().string() + "/./input.mcap";
+  for (const auto& args :
+       std::vector<std::vector<std::string>>{{"replay", log, "-o", same},
+                                             {"metrics", log, "-o", log},
+                                             {"metrics", log, "--metrics-json", same},
+                                             {"recover", log, "-o", same}}) {
+    const CliRun r = semexp(args);
+    EXPECT_EQ(r.code, 2) << args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find("is the input"), std::string::npos) << r.err;
+    EXPECT_EQ(read_bytes(log), fixture) << args[0];
+  }
+}
+
+// Numbers CLI11 alone would take: a negative or too large whole number, NaN.
+TEST(LogCliBadInput, OutOfRangeNumbersAreUsageErrors) {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"cat", kFixtureV1Path, "--start", "-1"},
+           {"cat", kFixtureV1Path, "--end", "18446744073709551616"},
+           {"replay", kFixtureV1Path, "--until", "nan"},
+           {"replay", kFixtureV1Path, "--until", "-1"},
+           {"metrics", kFixtureV1Path, "--every", "0"},
+           {"record", "--seed", "-1", "-o", temp_path("x.mcap")}}) {
+    const CliRun r = semexp(args);
+    EXPECT_EQ(r.code, 2) << args[0] << " " << args[args.size() - 1] << ": " << r.err;
+  }
+}
+
+// A directory is not a configuration (an ifstream opens it and reads nothing).
+TEST(LogCliBadInput, ADirectoryAsAConfigurationIsRefused) {
+  const std::string dir = temp_path("config.yaml");
+  std::filesystem::create_directories(dir);
+  const CliRun r =
+      semexp({"replay", kFixtureV1Path, "--config", dir, "-o", temp_path("what_if.mcap")});
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("is a directory"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace semexp::log

@@ -14,6 +14,8 @@ DepthFrame good_frame() {
   DepthFrame f;
   f.camera.width = 32;
   f.camera.height = 24;
+  f.camera.cx = 15.5f;
+  f.camera.cy = 11.5f;
   f.depth = Image<float>(32, 24, 2.0f);
   f.rgb = Image<Rgb8>(32, 24, Rgb8{1, 2, 3});
   return f;
@@ -104,6 +106,16 @@ TEST(DepthFrame, RejectsBadIntrinsics) {
   f = good_frame();
   f.camera.d_max = 0.05f;
   EXPECT_NE(validate(f).message().find("camera.d_max"), std::string::npos);
+  // Beyond a plausible camera: the frustum would grow without bound.
+  f = good_frame();
+  f.camera.cx = 1e30f;
+  EXPECT_NE(validate(f).message().find("camera.cx"), std::string::npos);
+  f = good_frame();
+  f.camera.fy = 0.5f;
+  EXPECT_NE(validate(f).message().find("camera.fy"), std::string::npos);
+  f = good_frame();
+  f.camera.width = 8192;
+  EXPECT_NE(validate(f).message().find("camera.width"), std::string::npos);
 }
 
 }  // namespace
