@@ -50,6 +50,7 @@ int run_replay(const ReplayArgs& a) {
     return kExitBadInput;
   }
   const double span = double(r->last_ns - r->first_ns) / 1e9;
+  for (const auto& w : r->log_warnings) std::cerr << "semexp replay: warning: " << w << "\n";
   if (a.json) {
     nlohmann::json j{{"file", a.file},
                      {"calls", r->calls},
@@ -58,7 +59,8 @@ int run_replay(const ReplayArgs& a) {
                      {"log_seconds", span},
                      {"wall_seconds", r->wall_seconds},
                      {"speed_x_real_time", r->speed()},
-                     {"verified", a.verify && !r->divergence}};
+                     {"verified", a.verify && !r->divergence},
+                     {"log_warnings", r->log_warnings}};
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& [stage, ns] : r->wall_stages) stages[stage] = double(ns) / 1e9;
     j["wall_seconds_by_stage"] = stages;
@@ -84,7 +86,8 @@ int run_replay(const ReplayArgs& a) {
     if (r->divergence) {
       std::printf("%s\n", r->divergence->describe().c_str());
     } else if (a.verify) {
-      std::printf("verified: every map delta and plan is identical to the logged one\n");
+      std::printf("verified: every map delta and plan is identical to the logged one%s\n",
+                  r->log_warnings.empty() ? "" : " (in the part of the log that could be read)");
     }
     if (!a.output.empty()) std::printf("wrote %s\n", a.output.c_str());
   }

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "log/inspect.hpp"
 #include "log/topics.hpp"
 #include "pipeline/config_yaml.hpp"
 
@@ -469,6 +470,12 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
   }
   if (out_log) {
     if (Status c = out_log->close(); !c) return c;
+  }
+  if (const auto& w = reader->mcap().warnings(); !w.empty()) {
+    result.log_warnings.push_back(log::primary_warning(w));
+    for (const auto& line : w) {
+      if (line != result.log_warnings.front()) result.log_warnings.push_back(line);
+    }
   }
   return result;
 }

@@ -52,6 +52,9 @@ struct ReplayResult {
   // stages, "verify" (comparing outputs), "write" (the what-if log), in first-seen order.
   pipeline::StageTimings wall_stages;
   std::optional<Divergence> divergence;  // with verify: the first difference
+  // The log could be read only in part (truncated, not closed, a damaged chunk skipped): the
+  // reader's warnings, the most telling first. The replay covers the part that was read.
+  std::vector<std::string> log_warnings;
   double speed() const;  // log time replayed per wall second (a multiple of real time)
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "foxglove/PoseInFrame.pb.h"
@@ -85,6 +86,18 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
   for (double t : options.at_s) times_ns.push_back(uint64_t(std::llround(t * 1e9)));
   std::sort(times_ns.begin(), times_ns.end());
   times_ns.erase(std::unique(times_ns.begin(), times_ns.end()), times_ns.end());
+  // A time after the log's end would export the end state under that time's name.
+  const auto& stats = reader->mcap().statistics();
+  const uint64_t log_end_ns =
+      stats && stats->message_count > 0
+          ? stats->message_end_time
+          : (poses.empty() ? 0 : uint64_t(std::llround(poses.back().t * 1e9)));
+  if (!times_ns.empty() && times_ns.back() > log_end_ns) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "--at %g s: after the log's end at %.3f s",
+                  double(times_ns.back()) / 1e9, double(log_end_ns) / 1e9);
+    return error(ErrorCode::kInvalidArgument, log_path + ": " + buf);
+  }
 
   ExportInput input;
   input.title = "semexp: " + log_path;

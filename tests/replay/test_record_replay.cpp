@@ -276,12 +276,21 @@ TEST(RecordReplay, KilledRecordingIsRecoveredAndReplayedToTheCut) {
   auto report = mcap::recover(path.string(), (dir / "recovered.mcap").string(), {});
   ASSERT_TRUE(report.is_ok()) << report.status().message();
   EXPECT_GT(report->messages_kept, 50u);  // frames are about 10 messages each
+  EXPECT_TRUE(report->unfinished);
   replay::ReplayOptions ro;
   ro.verify = true;
   auto r = replay::replay_log((dir / "recovered.mcap").string(), ro);
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   EXPECT_FALSE(r->divergence) << r->divergence->describe();
   EXPECT_GT(r->frames, 3u);
+  EXPECT_TRUE(r->log_warnings.empty()) << r->log_warnings.front();
+  // The killed log itself replays as far as it goes, and says it could be read only in part.
+  auto cut = replay::replay_log(path.string(), ro);
+  ASSERT_TRUE(cut.is_ok()) << cut.status().message();
+  EXPECT_FALSE(cut->divergence) << cut->divergence->describe();
+  ASSERT_FALSE(cut->log_warnings.empty());
+  EXPECT_NE(cut->log_warnings.front().find("killed.mcap"), std::string::npos)
+      << cut->log_warnings.front();
   fs::remove_all(dir);
 }
 
