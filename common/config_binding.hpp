@@ -78,6 +78,11 @@ bool read_scalar(const YAML::Node& n, T& out, std::string& why) {
       size_t used = 0;
       const double v = std::stod(text, &used);
       if (used != text.size() || !std::isfinite(v)) throw std::invalid_argument("");
+      if (!std::isfinite(static_cast<T>(v))) {  // 1e300 in a float: infinite
+        why = "expected a number that fits a 32-bit float (magnitude at most 3.4e38), got '" +
+              text + "'";
+        return false;
+      }
       out = static_cast<T>(v);
       return true;
     } catch (const std::exception&) {
@@ -148,10 +153,16 @@ class ConfigReader {
   }
 
   // Unknown keys are errors: a misspelt key must never be silently ignored.
+  // So are keys given twice: YAML forbids them, and the parser keeps the first silently.
   Status finish() {
     if (status_.is_ok() && node_ && node_.IsMap()) {
+      std::set<std::string> given;
       for (const auto& kv : node_) {
         const std::string key = kv.first.as<std::string>();
+        if (!given.insert(key).second) {
+          fail(kv.first, "key '" + key + "' is given twice", join(key));
+          break;
+        }
         if (!seen_.count(key)) {
           std::string known;
           for (const auto& k : seen_) known += (known.empty() ? "" : ", ") + k;
@@ -194,7 +205,16 @@ class ConfigReader {
       Eigen::Vector3f lo, hi;
       read_value(n["min"], path + ".min", lo);
       read_value(n["max"], path + ".max", hi);
-      if (status_.is_ok()) out = Eigen::AlignedBox3f(lo, hi);
+      if (!status_.is_ok()) return;
+      // An inverted box reads as empty, which means "no bounds" where bounds are optional: it
+      // would silently stand for the default. The empty box itself is written as Eigen's
+      // (min the largest float, max the lowest) and reads back as it.
+      const bool empty = (lo.array() == std::numeric_limits<float>::max()).all() &&
+                         (hi.array() == std::numeric_limits<float>::lowest()).all();
+      if (!empty && (lo.array() > hi.array()).any()) {
+        return fail(n, "min exceeds max on an axis", path);
+      }
+      out = Eigen::AlignedBox3f(lo, hi);
     } else if constexpr (is_vector<T>::value) {
       if (!n.IsSequence()) return fail(n, "expected a list", path);
       T v;

@@ -90,6 +90,16 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   // A simulated run explores the scene's volume (the house has no ceiling: its top is the
   // walls' top).
   const Eigen::AlignedBox3f region = rc.bounds.isEmpty() ? scene->bounds() : rc.bounds;
+  if (!region.contains(rc.start_position)) {
+    auto v = [](const Eigen::Vector3f& p) {
+      return "(" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
+             std::to_string(p.z()) + ")";
+    };
+    return error(ErrorCode::kInvalidArgument,
+                 "start_position " + v(rc.start_position) + " is outside the region to explore, " +
+                     v(region.min()) + " to " + v(region.max()) +
+                     (rc.bounds.isEmpty() ? " (the scene's bounds)" : " (bounds)"));
+  }
   if (pc.background.bounds.isEmpty()) {
     // Grown by two voxels: the map updates only voxels whose centre lies inside its bounds, and
     // the voxels holding the surfaces on the region's faces (the floor at its bottom, the outer

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -42,7 +43,11 @@ Status OccupancyMapConfig::validate() const {
     return error(ErrorCode::kInvalidArgument,
                  std::string("OccupancyMapConfig.") + field + ": " + why);
   };
-  auto f = [](float v) { return std::to_string(v); };
+  auto f = [](float v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", double(v));
+    return std::string(buf);
+  };
   if (!(std::isfinite(resolution) && resolution >= 0.001f && resolution <= 10.0f))
     return bad("resolution", "must be in [0.001, 10] m, got " + f(resolution));
   if (!(std::isfinite(log_odds_hit) && log_odds_hit > 0.0f && log_odds_hit <= 30.0f))
@@ -79,6 +84,9 @@ Status OccupancyMapConfig::validate() const {
                "must be in [0, log_odds_max - log_odds_min], got " + f(coarsen_free_margin));
   if (!bounds.isEmpty() && !(bounds.min().allFinite() && bounds.max().allFinite()))
     return bad("bounds", "must be finite (or empty for unbounded)");
+  if (!bounds.isEmpty() && bounds.sizes().maxCoeff() > 10000.0f)
+    return bad("bounds",
+               "must span at most 10 km on each axis, got " + f(bounds.sizes().maxCoeff()) + " m");
   return Status::ok();
 }
 

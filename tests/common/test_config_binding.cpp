@@ -22,6 +22,7 @@ struct Outer {
   double p_fr = 0.5;
   Eigen::Vector3f start{1, 2, 3};
   std::map<std::string, float> per_class = {{"chair", 0.02f}};
+  Eigen::AlignedBox3f box;  // empty: unset
   Inner inner;
 };
 template <class V>
@@ -32,6 +33,7 @@ void describe(V& v, Outer& c) {
   v.field("p_fr", c.p_fr);
   v.field("start", c.start);
   v.field("per_class", c.per_class);
+  v.field("box", c.box);
   v.section("inner", c.inner);
 }
 
@@ -67,7 +69,11 @@ TEST(ConfigBinding, RoundTripsEveryField) {
   EXPECT_EQ(d.start, c.start);
   EXPECT_EQ(d.per_class, c.per_class);
   EXPECT_EQ(d.inner.classes, c.inner.classes);
+  EXPECT_TRUE(d.box.isEmpty());  // the unset box reads back as unset
   EXPECT_EQ(to_yaml(d), text);
+  c.box = Eigen::AlignedBox3f(Eigen::Vector3f(-1, -2, 0), Eigen::Vector3f(1, 2, 3));
+  ASSERT_TRUE(load_yaml(to_yaml(c), "resolved", d).is_ok());
+  EXPECT_TRUE(d.box.isApprox(c.box));
 }
 
 TEST(ConfigBinding, RejectsUnknownKeysWithPathAndLine) {
@@ -83,7 +89,10 @@ TEST(ConfigBinding, RejectsWrongTypes) {
   Outer c;
   for (const char* bad :
        {"n: five", "n: 2.5", "n: 99999999999", "seed: -1", "noise: maybe", "p_fr: nan", "p_fr: [1]",
-        "start: [1, 2]", "inner: 3", "per_class: [1]", "- 1"}) {
+        "start: [1, 2]", "inner: 3", "per_class: [1]", "- 1",
+        // An inverted box would read as the unset one; a float past 3.4e38 as infinity; YAML
+        // forbids a key given twice, and the parser would keep the first silently.
+        "box: {min: [0, 0, 0], max: [1, -1, 1]}", "inner:\n  resolution: 1e300", "n: 1\nn: 2"}) {
     Status s = load_yaml(bad, "run.yaml", c);
     EXPECT_FALSE(s.is_ok()) << bad;
     EXPECT_NE(s.message().find("run.yaml"), std::string::npos) << s.message();

@@ -349,6 +349,14 @@ TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
   auto unknown = recorder::parse_run_config("max_tiem: 3\n", "run.yaml");
   ASSERT_FALSE(unknown.is_ok());
   EXPECT_NE(unknown.status().message().find("max_tiem"), std::string::npos);
+  // A start outside the region to explore once ran to 'exploration complete' over 0 m3.
+  auto outside = short_run(1.0);
+  outside.start_position = {100.0f, 100.0f, 1.0f};
+  auto o = record(outside, dir / "outside.mcap");
+  ASSERT_FALSE(o.is_ok());
+  EXPECT_NE(o.status().message().find("outside the region"), std::string::npos)
+      << o.status().message();
+  EXPECT_FALSE(fs::exists(dir / "outside.mcap"));
   fs::remove_all(dir);
 }
 
