@@ -47,6 +47,7 @@ int scene_info(const SceneInfoOptions& o) {
     j["triangles"] = s.faces().size();
     j["skipped_degenerate_faces"] = s.skipped_degenerate_faces();
     j["instances"] = s.instances().size();
+    j["instances_without_faces"] = s.instances_without_faces();
     nlohmann::ordered_json classes = nlohmann::ordered_json::object();
     for (const auto& [cls, n] : per_class) classes[cls] = n;
     j["instances_per_class"] = classes;
@@ -64,6 +65,12 @@ int scene_info(const SceneInfoOptions& o) {
             << "instances  " << s.instances().size() << "\n";
   for (const auto& [cls, n] : per_class) {
     std::cout << "  " << std::left << std::setw(16) << cls << std::right << n << "\n";
+  }
+  if (!s.instances_without_faces().empty()) {
+    std::cout << "dropped    " << s.instances_without_faces().size()
+              << " instances without a face:";
+    for (const auto& name : s.instances_without_faces()) std::cout << " " << name;
+    std::cout << "\n";
   }
   return kExitOk;
 }

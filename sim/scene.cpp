@@ -87,6 +87,11 @@ Result<Scene> Scene::create(SceneData data, const std::string& label) {
   if (s.faces_.empty()) {
     return fail("empty scene: all " + std::to_string(data.faces.size()) + " faces are degenerate");
   }
+  // An instance without a face would count as an object to find that no view can show.
+  for (const auto& inst : s.instances_) {
+    if (inst.num_faces == 0) s.faceless_.push_back(inst.name);
+  }
+  std::erase_if(s.instances_, [](const Instance& i) { return i.num_faces == 0; });
   s.vertices_ = std::move(data.vertices);
   s.vertex_colors_ = std::move(data.vertex_colors);
   if (s.vertex_colors_.empty()) s.vertex_colors_.assign(nv, {180, 180, 180});

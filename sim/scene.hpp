@@ -64,6 +64,9 @@ class Scene {
   std::string name() const { return name_; }
   std::string checksum() const { return checksum_; }
   uint32_t skipped_degenerate_faces() const { return skipped_degenerate_; }
+  // Instances of the table left without a face (none given, or all degenerate): they are not
+  // in instances(), since nothing of them can be seen or reconstructed.
+  const std::vector<std::string>& instances_without_faces() const { return faceless_; }
 
  private:
   std::string name_;
@@ -75,6 +78,7 @@ class Scene {
   std::vector<Instance> instances_;
   Eigen::AlignedBox3f bounds_;
   uint32_t skipped_degenerate_ = 0;
+  std::vector<std::string> faceless_;
 };
 
 // Options of the loaders.

@@ -103,6 +103,19 @@ TEST(Scene, CreateValidates) {
     EXPECT_EQ(s->skipped_degenerate_faces(), 2u);
     EXPECT_EQ(s->faces().size(), 12u);
   }
+  {
+    // An instance whose only face is degenerate has nothing to see: it is not an object to find.
+    SceneData d = base();
+    const size_t before = d.instances.size();
+    d.instances.push_back(testing::make_instance(9, "sliver", "chair"));
+    d.faces.push_back({0, 1, 1});
+    d.face_instance.push_back(9);
+    auto s = Scene::create(std::move(d), "faceless");
+    ASSERT_TRUE(s.is_ok()) << s.status().message();
+    EXPECT_EQ(s->instances().size(), before);
+    EXPECT_EQ(s->instance(9), nullptr);
+    EXPECT_EQ(s->instances_without_faces(), std::vector<std::string>{"sliver"});
+  }
 }
 
 TEST(Scene, ParseNamePattern) {
