@@ -89,18 +89,17 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
   ByteBuffer buf;
   int last_chunk = -1;  // the chunk MessageIndex records refer to
 
-  auto define_schema = [&](const Schema& s, uint64_t at, bool in_summary) {
+  auto define_schema = [&](const Schema& s, uint64_t at) {
     auto [it, inserted] = schemas.emplace(s.id, s);
     if (s.id == 0) problem(at, "schema with reserved id 0");
     if (!inserted && !(it->second == s)) {
       problem(at, "schema id " + std::to_string(s.id) + " redefined with different content");
     }
-    if (inserted && in_summary)
-      problem(at,
-              "summary schema " + std::to_string(s.id) + " does not appear in the data section");
-    if (inserted && !in_summary) ++counted.schema_count;
+    // A schema or channel only in the summary is one no message used (@mcap/core writes the
+    // ones registered without messages so): the data section needs them only before messages.
+    if (inserted) ++counted.schema_count;
   };
-  auto define_channel = [&](const Channel& c, uint64_t at, bool in_summary) {
+  auto define_channel = [&](const Channel& c, uint64_t at) {
     if (c.schema_id != 0 && !schemas.count(c.schema_id)) {
       problem(at, "channel " + std::to_string(c.id) + " (" + c.topic + ") names schema " +
                       std::to_string(c.schema_id) + " before it is defined");
@@ -109,10 +108,7 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
     if (!inserted && !(it->second == c)) {
       problem(at, "channel id " + std::to_string(c.id) + " redefined with different content");
     }
-    if (inserted && in_summary)
-      problem(at,
-              "summary channel " + std::to_string(c.id) + " does not appear in the data section");
-    if (inserted && !in_summary) ++counted.channel_count;
+    if (inserted) ++counted.channel_count;
   };
   auto count_message = [&](const Message& m, uint64_t at) {
     if (!channels.count(m.channel_id)) {
@@ -183,9 +179,9 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
         [&](auto& r) {
           using T = std::decay_t<decltype(r)>;
           if constexpr (std::is_same_v<T, Schema>) {
-            define_schema(r, pos, data_end_at.has_value());
+            define_schema(r, pos);
           } else if constexpr (std::is_same_v<T, Channel>) {
-            define_channel(r, pos, data_end_at.has_value());
+            define_channel(r, pos);
           } else if constexpr (std::is_same_v<T, Message>) {
             count_message(r, pos);
           } else if constexpr (std::is_same_v<T, Chunk>) {
@@ -217,9 +213,9 @@ std::vector<Problem> check_bytes(std::span<const uint8_t> b, const std::string& 
                   break;
                 }
                 if (auto* s = std::get_if<Schema>(&inner->value)) {
-                  define_schema(*s, pos, false);
+                  define_schema(*s, pos);
                 } else if (auto* c = std::get_if<Channel>(&inner->value)) {
-                  define_channel(*c, pos, false);
+                  define_channel(*c, pos);
                 } else if (auto* m = std::get_if<Message>(&inner->value)) {
                   count_message(*m, pos);
                   cs.messages[m->channel_id].emplace_back(m->log_time, inner->offset);

@@ -125,6 +125,8 @@ async function writeWithMcapCore(file, compression) {
   const img = await w.registerSchema({ name: "test.Image", encoding: "raw", data: new Uint8Array([1, 2]) });
   const cam = await w.registerChannel({ schemaId: img, topic: "/cam", messageEncoding: "raw", metadata: new Map() });
   const imu = await w.registerChannel({ schemaId: 0, topic: "/imu", messageEncoding: "json", metadata: new Map([["rate", "200"]]) });
+  // A channel without messages: McapWriter writes it in the summary only, which doctor accepts.
+  await w.registerChannel({ schemaId: img, topic: "/unused", messageEncoding: "raw", metadata: new Map() });
   const topics = new Map();
   let n = 0;
   let x = 12345;
