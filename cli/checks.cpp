@@ -7,6 +7,8 @@
 #include <iostream>
 
 #include "cli/verb.hpp"
+#include "log/inspect.hpp"
+#include "log/mcap/reader.hpp"
 
 namespace semexp::cli {
 
@@ -61,6 +63,13 @@ bool output_is_not_input(const std::string& verb, const std::string& out,
     }
   }
   return true;
+}
+
+void warn_if_read_in_part(const std::string& verb, const std::string& file) {
+  auto r = mcap::Reader::open(file);
+  if (!r || r->warnings().empty()) return;
+  std::cerr << "semexp " << verb << ": warning: " << log::primary_warning(r->warnings())
+            << " (the results cover the part that could be read)\n";
 }
 
 }  // namespace semexp::cli

@@ -43,6 +43,10 @@ const CLI::Validator& positive();          // a finite number > 0
 bool output_is_not_input(const std::string& verb, const std::string& out,
                          std::initializer_list<std::string> inputs);
 
+// Prints a warning line from `verb` for each thing the reader could not read in the log `file`
+// (truncated, not closed, a damaged chunk skipped): the verb's results cover only the rest.
+void warn_if_read_in_part(const std::string& verb, const std::string& file);
+
 struct VerbRegistrar {
   explicit VerbRegistrar(Verb verb) { verb_registry().push_back(std::move(verb)); }
 };

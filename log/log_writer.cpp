@@ -24,6 +24,11 @@ Status LogWriterOptions::validate() const {
                  "LogWriterOptions.compression_level: zstd levels are -7 to 22, got " +
                      std::to_string(compression_level));
   }
+  if (compression == mcap::Compression::kLz4 && (compression_level < 0 || compression_level > 12)) {
+    return error(ErrorCode::kInvalidArgument,
+                 "LogWriterOptions.compression_level: lz4 levels are 0 (fast) to 12 (LZ4HC), got " +
+                     std::to_string(compression_level));
+  }
   return Status::ok();
 }
 

@@ -125,6 +125,14 @@ Status LogOptions::validate() const {
     return error(ErrorCode::kInvalidArgument, "log.chunk_size: must be in [1 KiB, 1 GiB]");
   if (!(flush_interval_s >= 0.0) || flush_interval_s > 3600.0)
     return error(ErrorCode::kInvalidArgument, "log.flush_interval_s: must be in [0, 3600]");
+  // The level's range depends on the compression: the writer's own check, before any flight.
+  log::LogWriterOptions o;
+  o.compression = compression == "none"  ? mcap::Compression::kNone
+                  : compression == "lz4" ? mcap::Compression::kLz4
+                                         : mcap::Compression::kZstd;
+  o.compression_level = compression_level;
+  o.chunk_size = chunk_size;
+  if (Status s = o.validate(); !s) return prefixed(s, "log");
   return Status::ok();
 }
 

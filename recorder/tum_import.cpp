@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "common/read_file.hpp"
 #include "recorder/recorder.hpp"
 #include "sim/mav.hpp"
 
@@ -15,9 +16,15 @@ namespace {
 using pipeline::Image;
 
 Result<cv::Mat> read_png(const std::string& path, int flags, const char* what) {
+  // Read here, decoded from memory: a missing file is named as such, and OpenCV prints no
+  // warning of its own.
+  auto bytes = read_file(path);
+  if (!bytes) return bytes.status();
+  if (bytes->empty())
+    return error(ErrorCode::kBadInput, path + ": empty, not a " + what + " image");
   cv::Mat m;
   try {
-    m = cv::imread(path, flags);
+    m = cv::imdecode(cv::Mat(1, int(bytes->size()), CV_8U, bytes->data()), flags);
   } catch (const cv::Exception& e) {
     return error(ErrorCode::kBadInput,
                  path + ": cannot decode the " + what + " image: " + e.what());
