@@ -87,10 +87,11 @@ std::string run_one(const RunSpec& r, const CampaignArgs& a) {
   const fs::path log = r.dir / "run.mcap", out = r.dir / "output.txt";
   const fs::path done = r.dir / "recorded";
   if (!fs::exists(done)) {
-    std::vector<std::string> argv = {"semexp",  "record",    "--quiet",
-                                     "--scene", r.scene,     "--method",
-                                     r.method,  "--seed",    std::to_string(r.seed),
-                                     "-o",      log.string()};
+    // --force: a log without the marker is a flight that did not finish; it is flown again.
+    std::vector<std::string> argv = {
+        "semexp", "record",    "--quiet", "--force", "--scene",
+        r.scene,  "--method",  r.method,  "--seed",  std::to_string(r.seed),
+        "-o",     log.string()};
     if (!a.config.empty()) argv.insert(argv.end(), {"--config", a.config});
     if (a.max_time > 0) argv.insert(argv.end(), {"--max-time", std::to_string(a.max_time)});
     const int rc = wait_for(spawn(argv, out));

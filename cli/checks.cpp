@@ -65,6 +65,15 @@ bool output_is_not_input(const std::string& verb, const std::string& out,
   return true;
 }
 
+bool new_log_may_be_written(const std::string& verb, const std::string& out, bool force) {
+  std::error_code ec;
+  if (force || !std::filesystem::exists(out, ec)) return true;
+  std::cerr << "semexp " << verb << ": " << out
+            << ": already exists; give --force to overwrite it (a recorded log is not replaced "
+               "by accident)\n";
+  return false;
+}
+
 void warn_if_read_in_part(const std::string& verb, const std::string& file) {
   auto r = mcap::Reader::open(file);
   if (!r || r->warnings().empty()) return;

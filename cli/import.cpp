@@ -20,6 +20,7 @@ struct ImportArgs {
   double depth_scale = 5000.0;
   int width = 320, height = 240;
   float fx = 262.5f, fy = 262.5f, cx = 159.5f, cy = 119.5f;
+  bool force = false;
 };
 
 int run_import(const ImportArgs& a) {
@@ -72,7 +73,8 @@ int run_import(const ImportArgs& a) {
       return kExitBadInput;
     }
   }
-  if (!output_is_not_input("import", a.output, {a.pipeline_config, a.mask_classes})) {
+  if (!output_is_not_input("import", a.output, {a.pipeline_config, a.mask_classes}) ||
+      !new_log_may_be_written("import", a.output, a.force)) {
     return kExitBadInput;
   }
   auto r = recorder::import_tum(a.dir, a.output, o);
@@ -106,6 +108,7 @@ const VerbRegistrar kImport{Verb{
       tum->add_option("--cx", a->cx);
       tum->add_option("--cy", a->cy);
       tum->add_option("--pipeline-config", a->pipeline_config, "Pipeline YAML");
+      tum->add_flag("--force", a->force, "Overwrite the output if it exists");
       return [a] { return run_import(*a); };
     }}};
 

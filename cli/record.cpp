@@ -22,11 +22,12 @@ struct RecordArgs {
   std::string scene, config, method, output;
   uint64_t seed = 0;
   double max_time = 0;
-  bool seed_set = false, max_time_set = false, quiet = false;
+  bool seed_set = false, max_time_set = false, quiet = false, force = false;
 };
 
 int run_record(const RecordArgs& a) {
   if (!output_is_not_input("record", a.output, {a.config, a.scene})) return kExitBadInput;
+  if (!new_log_may_be_written("record", a.output, a.force)) return kExitBadInput;
   std::optional<recorder::Method> method;
   if (!a.method.empty()) {
     auto m = recorder::parse_method(a.method);
@@ -115,6 +116,7 @@ const VerbRegistrar kRecord{Verb{
       sub.add_option("--max-time", a->max_time, "Maximum simulated time, seconds")
           ->each([a](const std::string&) { a->max_time_set = true; });
       sub.add_flag("--quiet", a->quiet, "No progress lines");
+      sub.add_flag("--force", a->force, "Overwrite the output if it exists");
       sub.add_option("-o,--output", a->output, "The log to write (.mcap)")->required();
       return [a] { return run_record(*a); };
     }}};

@@ -43,6 +43,10 @@ const CLI::Validator& positive();          // a finite number > 0
 bool output_is_not_input(const std::string& verb, const std::string& out,
                          std::initializer_list<std::string> inputs);
 
+// Whether the new log `out` may be created: false, with an error line from `verb`, when a file
+// is already there and not `force`: a recorded flight is not overwritten by accident.
+bool new_log_may_be_written(const std::string& verb, const std::string& out, bool force);
+
 // Prints a warning line from `verb` for each thing the reader could not read in the log `file`
 // (truncated, not closed, a damaged chunk skipped): the verb's results cover only the rest.
 void warn_if_read_in_part(const std::string& verb, const std::string& file);

@@ -87,6 +87,14 @@ TEST(CliScene, TheBundledSceneLoadsFromAnyWorkingDirectory) {
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
   const fs::path dir = scratch();
   const fs::path log = record_short_flight(dir);
+  {
+    // A second recording to the same path keeps the first unless told to overwrite it.
+    const auto size = fs::file_size(log);
+    const CliRun again = semexp({"record", "--quiet", "--max-time", "1", "-o", log.string()}, dir);
+    EXPECT_EQ(again.code, 2) << again.err;
+    EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
+    EXPECT_EQ(fs::file_size(log), size);
+  }
   const fs::path csv = dir / "series.csv", mj = dir / "metrics.json";
   const CliRun r = semexp({"metrics", log.string(), "--json", "--every", "1", "-o", csv.string(),
                            "--metrics-json", mj.string()},
