@@ -152,6 +152,10 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
                     const Eigen::Vector3f& p) -> Result<FlightResult> {
     result.end = end;
     result.message = std::move(message);
+    // The progress is sampled once a simulated second; the result reports the end itself.
+    prog.sim_time_s = double(t_ns) / 1e9;
+    prog.explored_volume_m3 = rec.pipeline().background().explored_volume(pc.background.bounds);
+    prog.objects = rec.pipeline().objects().objects().size();
     result.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     const auto kind = end == FlightEnd::kCollision ? semexp::RunEvent::KIND_COLLISION

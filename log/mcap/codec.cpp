@@ -40,8 +40,9 @@ namespace semexp::mcap::detail {
 std::string Location::at(uint64_t pos) const {
   std::string s(file);
   if (chunk_offset >= 0) {
-    s += ": chunk at byte " + std::to_string(chunk_offset) + ", uncompressed byte " +
-         std::to_string(base + pos);
+    // The file offset first, as for any other record, then where in the chunk's records.
+    s += ": byte " + std::to_string(chunk_offset) + " (a chunk), uncompressed byte " +
+         std::to_string(base + pos) + " of its records";
   } else {
     s += ": byte " + std::to_string(base + pos);
   }
