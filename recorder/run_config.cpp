@@ -117,6 +117,20 @@ Result<Method> parse_method(const std::string& name) {
                "method '" + name + "' is not one of semantic, classic");
 }
 
+namespace {
+// The writer's options as configured, before the writer's own checks.
+log::LogWriterOptions as_writer_options(const LogOptions& l) {
+  log::LogWriterOptions o;
+  o.compression = l.compression == "none"  ? mcap::Compression::kNone
+                  : l.compression == "lz4" ? mcap::Compression::kLz4
+                                           : mcap::Compression::kZstd;
+  o.compression_level = l.compression_level;
+  o.chunk_size = l.chunk_size;
+  o.flush_interval_ns = uint64_t(std::llround(l.flush_interval_s * 1e9));
+  return o;
+}
+}  // namespace
+
 Status LogOptions::validate() const {
   if (compression != "none" && compression != "zstd" && compression != "lz4")
     return error(ErrorCode::kInvalidArgument,
@@ -126,27 +140,13 @@ Status LogOptions::validate() const {
   if (!(flush_interval_s >= 0.0) || flush_interval_s > 3600.0)
     return error(ErrorCode::kInvalidArgument, "log.flush_interval_s: must be in [0, 3600]");
   // The level's range depends on the compression: the writer's own check, before any flight.
-  log::LogWriterOptions o;
-  o.compression = compression == "none"  ? mcap::Compression::kNone
-                  : compression == "lz4" ? mcap::Compression::kLz4
-                                         : mcap::Compression::kZstd;
-  o.compression_level = compression_level;
-  o.chunk_size = chunk_size;
-  if (Status s = o.validate(); !s) return prefixed(s, "log");
+  if (Status s = as_writer_options(*this).validate(); !s) return prefixed(s, "log");
   return Status::ok();
 }
 
 Result<log::LogWriterOptions> LogOptions::writer_options() const {
   if (Status s = validate(); !s) return s;
-  log::LogWriterOptions o;
-  o.compression = compression == "none"  ? mcap::Compression::kNone
-                  : compression == "lz4" ? mcap::Compression::kLz4
-                                         : mcap::Compression::kZstd;
-  o.compression_level = compression_level;
-  o.chunk_size = chunk_size;
-  o.flush_interval_ns = uint64_t(std::llround(flush_interval_s * 1e9));
-  if (Status s = o.validate(); !s) return prefixed(s, "log");
-  return o;
+  return as_writer_options(*this);
 }
 
 Status RunConfig::validate() const {

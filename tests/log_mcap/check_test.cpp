@@ -204,9 +204,7 @@ TEST(Recover, TruncationAtEveryByteKeepsEveryWholeChunk) {
 TEST(Recover, DropsChunksWhoseCrcFailsUnlessAskedToKeepThem) {
   std::vector<Sent> sent;
   auto file = small_log(&sent, Compression::kNone);
-  auto r = Reader::open_buffer(file);
-  ASSERT_TRUE(r);
-  const auto idx = r->chunk_indexes();
+  const auto idx = Reader::open_buffer(file)->chunk_indexes();
   ASSERT_GE(idx.size(), 3u);
   uint64_t in_second = 0;
   {

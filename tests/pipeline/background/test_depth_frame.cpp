@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 #include <vector>
@@ -102,20 +103,20 @@ TEST(DepthFrame, RejectsBadIntrinsics) {
   DepthFrame f = good_frame();
   f.camera.fx = -1.0f;
   EXPECT_EQ(validate(f).code(), ErrorCode::kInvalidArgument);
-  EXPECT_NE(validate(f).message().find("camera.fx"), std::string::npos);
-  f = good_frame();
-  f.camera.d_max = 0.05f;
-  EXPECT_NE(validate(f).message().find("camera.d_max"), std::string::npos);
-  // Beyond a plausible camera: the frustum would grow without bound.
-  f = good_frame();
-  f.camera.cx = 1e30f;
-  EXPECT_NE(validate(f).message().find("camera.cx"), std::string::npos);
-  f = good_frame();
-  f.camera.fy = 0.5f;
-  EXPECT_NE(validate(f).message().find("camera.fy"), std::string::npos);
-  f = good_frame();
-  f.camera.width = 8192;
-  EXPECT_NE(validate(f).message().find("camera.width"), std::string::npos);
+  // Each change on its own makes the frame invalid, and the message names the field. The last
+  // three are beyond any plausible camera: the frustum would grow without bound.
+  const std::vector<std::pair<std::string, std::function<void(PinholeCamera&)>>> bad = {
+      {"camera.fx", [](PinholeCamera& c) { c.fx = -1.0f; }},
+      {"camera.d_max", [](PinholeCamera& c) { c.d_max = 0.05f; }},
+      {"camera.cx", [](PinholeCamera& c) { c.cx = 1e30f; }},
+      {"camera.fy", [](PinholeCamera& c) { c.fy = 0.5f; }},
+      {"camera.width", [](PinholeCamera& c) { c.width = 8192; }},
+  };
+  for (const auto& [field, change] : bad) {
+    f = good_frame();
+    change(f.camera);
+    EXPECT_NE(validate(f).message().find(field), std::string::npos) << validate(f).message();
+  }
 }
 
 }  // namespace
