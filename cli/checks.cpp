@@ -7,8 +7,6 @@
 #include <iostream>
 
 #include "cli/verb.hpp"
-#include "log/inspect.hpp"
-#include "log/mcap/reader.hpp"
 
 namespace semexp::cli {
 
@@ -74,10 +72,9 @@ bool new_log_may_be_written(const std::string& verb, const std::string& out, boo
   return false;
 }
 
-void warn_if_read_in_part(const std::string& verb, const std::string& file) {
-  auto r = mcap::Reader::open(file);
-  if (!r || r->warnings().empty()) return;
-  std::cerr << "semexp " << verb << ": warning: " << log::primary_warning(r->warnings())
+void warn_if_read_in_part(const std::string& verb, const std::vector<std::string>& warnings) {
+  if (warnings.empty()) return;
+  std::cerr << "semexp " << verb << ": warning: " << warnings.front()
             << " (the results cover the part that could be read)\n";
 }
 

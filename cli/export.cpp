@@ -47,7 +47,7 @@ int run_export(const ExportArgs& a) {
   }
   std::printf("semexp export: %zu files in %s (manifest.json, index.html)\n",
               manifest->files.size(), a.output.c_str());
-  warn_if_read_in_part("export", a.file);
+  warn_if_read_in_part("export", input->log_warnings);
   return kExitOk;
 }
 

@@ -1,11 +1,9 @@
 // semexp import tum: a TUM RGB-D sequence becomes a log (inputs, integrations, map deltas).
 #include <CLI/CLI.hpp>
 
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "cli/verb.hpp"
 #include "common/read_file.hpp"

@@ -65,7 +65,7 @@ int run_metrics(const MetricsArgs& a) {
       std::printf("%-28s %s\n", k.c_str(), std::isfinite(v) ? std::to_string(v).c_str() : "-");
     }
   }
-  warn_if_read_in_part("metrics", a.file);
+  warn_if_read_in_part("metrics", m->log_warnings);
   return kExitOk;
 }
 

@@ -32,10 +32,8 @@ const VerbRegistrar kRecover{Verb{
       return [a]() -> int {
         if (!output_is_not_input("recover", a->out, {a->in})) return kExitBadInput;
         mcap::RecoverOptions options;
-        options.writer.profile.clear();  // keep the input's
-        options.writer.compression = a->compression == "none"  ? mcap::Compression::kNone
-                                     : a->compression == "lz4" ? mcap::Compression::kLz4
-                                                               : mcap::Compression::kZstd;
+        options.writer.profile.clear();                                          // keep the input's
+        options.writer.compression = *mcap::compression_option(a->compression);  // checked
         options.keep_unverified = a->keep_unverified;
         auto report = mcap::recover(a->in, a->out, options);
         if (!report.is_ok()) {

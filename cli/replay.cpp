@@ -2,11 +2,9 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "cli/verb.hpp"
 #include "common/read_file.hpp"
@@ -50,7 +48,7 @@ int run_replay(const ReplayArgs& a) {
     return kExitBadInput;
   }
   const double span = double(r->last_ns - r->first_ns) / 1e9;
-  for (const auto& w : r->log_warnings) std::cerr << "semexp replay: warning: " << w << "\n";
+  warn_if_read_in_part("replay", r->log_warnings);
   if (a.json) {
     nlohmann::json j{{"file", a.file},
                      {"calls", r->calls},

@@ -47,9 +47,9 @@ bool output_is_not_input(const std::string& verb, const std::string& out,
 // is already there and not `force`: a recorded flight is not overwritten by accident.
 bool new_log_may_be_written(const std::string& verb, const std::string& out, bool force);
 
-// Prints a warning line from `verb` for each thing the reader could not read in the log `file`
-// (truncated, not closed, a damaged chunk skipped): the verb's results cover only the rest.
-void warn_if_read_in_part(const std::string& verb, const std::string& file);
+// Prints a warning line from `verb` when the reader could read its log only in part (truncated,
+// not closed, a damaged chunk skipped): `warnings` as replay returns them, the most telling first.
+void warn_if_read_in_part(const std::string& verb, const std::vector<std::string>& warnings);
 
 struct VerbRegistrar {
   explicit VerbRegistrar(Verb verb) { verb_registry().push_back(std::move(verb)); }

@@ -178,6 +178,7 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
       });
   if (!r) return r.status();
   if (!failure.is_ok()) return failure;
+  m.log_warnings = std::move(r->log_warnings);
   (void)final_state;
   if (!last) return error(ErrorCode::kBadInput, log_path + ": the log holds no pipeline calls");
   m.final_values = last->values();

@@ -71,6 +71,9 @@ struct RunMetrics {
   RunInfo run;
   std::vector<std::pair<std::string, double>> final_values;  // in file order
   RunSeries series;
+  // Not in metrics.json: the reader's warnings when the log could be read only in part (the
+  // metrics then cover the part that was read).
+  std::vector<std::string> log_warnings;
 
   double final_value(const std::string& key) const;  // NaN when absent
 };

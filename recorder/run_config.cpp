@@ -1,8 +1,6 @@
 #include "recorder/run_config.hpp"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "common/config_binding.hpp"
 #include "common/read_file.hpp"
@@ -121,9 +119,7 @@ namespace {
 // The writer's options as configured, before the writer's own checks.
 log::LogWriterOptions as_writer_options(const LogOptions& l) {
   log::LogWriterOptions o;
-  o.compression = l.compression == "none"  ? mcap::Compression::kNone
-                  : l.compression == "lz4" ? mcap::Compression::kLz4
-                                           : mcap::Compression::kZstd;
+  o.compression = mcap::compression_option(l.compression).value_or(mcap::Compression::kZstd);
   o.compression_level = l.compression_level;
   o.chunk_size = l.chunk_size;
   o.flush_interval_ns = uint64_t(std::llround(l.flush_interval_s * 1e9));
@@ -132,7 +128,7 @@ log::LogWriterOptions as_writer_options(const LogOptions& l) {
 }  // namespace
 
 Status LogOptions::validate() const {
-  if (compression != "none" && compression != "zstd" && compression != "lz4")
+  if (!mcap::compression_option(compression))
     return error(ErrorCode::kInvalidArgument,
                  "log.compression: '" + compression + "' is not one of none, zstd, lz4");
   if (chunk_size < 1024 || chunk_size > (uint64_t(1) << 30))

@@ -22,8 +22,6 @@ namespace semexp::sim {
 namespace fs = std::filesystem;
 namespace {
 
-Result<std::string> read_bytes(const std::string& path) { return read_file(path); }
-
 std::string lower(std::string s) {
   for (auto& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
   return s;
@@ -110,7 +108,7 @@ std::string stem_name(const std::string& path) { return fs::path(path).stem().st
 
 Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string& json_path,
                                  const LoadOptions& options) {
-  auto bytes = read_bytes(ply_path);
+  auto bytes = read_file(ply_path);
   if (!bytes) return bytes.status();
   auto ply = parse_ply(bytes.value(), ply_path);
   if (!ply) return ply.status();
@@ -121,7 +119,7 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
     return Status(ErrorCode::kBadInput, ply_path + ": element 'face' lacks 'instance_id'");
   }
 
-  auto jbytes = read_bytes(json_path);
+  auto jbytes = read_file(json_path);
   if (!jbytes) return jbytes.status();
   nlohmann::json j = nlohmann::json::parse(jbytes.value(), nullptr, false);
   auto jfail = [&](const std::string& what) {
@@ -213,7 +211,7 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
 
 Result<Scene> load_matterport_scene(const std::string& ply_path, const std::string& house_path,
                                     const LoadOptions& options) {
-  auto bytes = read_bytes(ply_path);
+  auto bytes = read_file(ply_path);
   if (!bytes) return bytes.status();
   auto ply = parse_ply(bytes.value(), ply_path);
   if (!ply) return ply.status();
@@ -226,7 +224,7 @@ Result<Scene> load_matterport_scene(const std::string& ply_path, const std::stri
                   ply_path + ": element 'face' lacks 'segment_id'/'category_id'");
   }
 
-  auto hbytes = read_bytes(house_path);
+  auto hbytes = read_file(house_path);
   if (!hbytes) return hbytes.status();
   std::istringstream in(hbytes.value());
   std::string line;
@@ -340,7 +338,7 @@ Result<Scene> load_matterport_scene(const std::string& ply_path, const std::stri
 // ---- assimp formats -----------------------------------------------------------------------
 
 Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& options) {
-  auto bytes = read_bytes(path);
+  auto bytes = read_file(path);
   if (!bytes) return bytes.status();
   Assimp::Importer importer;
   const std::string ext = lower(fs::path(path).extension().string());

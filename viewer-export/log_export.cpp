@@ -147,6 +147,7 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
     if (times_ns.empty()) snapshot(p, last_ns);
   });
   if (!r) return r.status();
+  input.log_warnings = std::move(r->log_warnings);
 
   if (wants(eo, Layer::kGroundTruth)) {
     const std::string scene_path =

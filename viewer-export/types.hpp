@@ -84,6 +84,8 @@ struct ExportInput {
   std::string title = "semexp export";  // shown by the viewer page (as text, never as HTML)
   std::vector<ExportSnapshot> snapshots;
   std::vector<GroundTruthMesh> ground_truth;
+  // The reader's warnings when the log could be read only in part (not written anywhere).
+  std::vector<std::string> log_warnings;
 };
 
 }  // namespace semexp::viewer_export

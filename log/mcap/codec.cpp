@@ -33,6 +33,13 @@ const char* compression_name(Compression c) {
   return "";
 }
 
+std::optional<Compression> compression_option(std::string_view name) {
+  if (name == "none") return Compression::kNone;
+  if (name == "zstd") return Compression::kZstd;
+  if (name == "lz4") return Compression::kLz4;
+  return std::nullopt;
+}
+
 }  // namespace semexp::mcap
 
 namespace semexp::mcap::detail {

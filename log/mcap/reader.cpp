@@ -552,10 +552,8 @@ Status Reader::read_messages(const ReadOptions& options,
   // Chunks that may hold wanted messages, by start time.
   std::vector<const ChunkIndex*> blocks;
   for (const auto& ci : chunks_) {
-    if (ci.message_end_time < options.start ||
-        !in_range(std::max(ci.message_start_time, options.start))) {
+    if (ci.message_end_time < options.start || (!no_end && ci.message_start_time >= options.end))
       continue;
-    }
     if (!options.topics.empty() && !ci.message_index_offsets.empty()) {
       bool any = false;
       for (const auto& [id, off] : ci.message_index_offsets) any = any || is_wanted(id);

@@ -7,8 +7,10 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -41,6 +43,8 @@ std::string opcode_name(uint8_t opcode);
 enum class Compression { kNone, kZstd, kLz4 };  // lz4 = LZ4 frame format
 // The chunk's compression string: "", "zstd", "lz4".
 const char* compression_name(Compression c);
+// The compression an option names: "none", "zstd" or "lz4" (nothing for any other name).
+std::optional<Compression> compression_option(std::string_view name);
 
 struct Header {
   std::string profile, library;
