@@ -33,6 +33,11 @@ Result<cv::Mat> read_png(const std::string& path, int flags, const char* what) {
   return m;
 }
 
+// An image's error, with the list entry that named the image.
+Status listed_at(const Status& s, const std::string& entry) {
+  return Status(s.code(), s.message() + " (listed at " + entry + ")");
+}
+
 }  // namespace
 
 Result<TumImportResult> import_tum(const std::string& dir, const std::string& output,
@@ -58,17 +63,18 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
   for (size_t k = 0; k < seq->frames.size(); ++k) {
     const TumFrame& tf = seq->frames[k];
     auto depth = read_png(tf.depth_path, cv::IMREAD_ANYDEPTH, "depth");
-    if (!depth) return depth.status();
+    if (!depth) return listed_at(depth.status(), tf.depth_entry);
     if (depth->type() != CV_16UC1) {
-      return error(ErrorCode::kBadInput, tf.depth_path +
-                                             ": a depth image must be 16-bit single "
-                                             "channel");
+      return listed_at(error(ErrorCode::kBadInput,
+                             tf.depth_path + ": a depth image must be 16-bit single channel"),
+                       tf.depth_entry);
     }
     if (depth->cols != cam.width || depth->rows != cam.height) {
-      return error(ErrorCode::kBadInput,
-                   tf.depth_path + ": " + std::to_string(depth->cols) + " x " +
-                       std::to_string(depth->rows) + " differs from the camera's " +
-                       std::to_string(cam.width) + " x " + std::to_string(cam.height));
+      return listed_at(error(ErrorCode::kBadInput,
+                             tf.depth_path + ": " + std::to_string(depth->cols) + " x " +
+                                 std::to_string(depth->rows) + " differs from the camera's " +
+                                 std::to_string(cam.width) + " x " + std::to_string(cam.height)),
+                       tf.depth_entry);
     }
     pipeline::FrameInput in;
     in.frame_index = k;
@@ -83,9 +89,11 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
     }
     if (!tf.rgb_path.empty()) {
       auto bgr = read_png(tf.rgb_path, cv::IMREAD_COLOR, "colour");
-      if (!bgr) return bgr.status();
+      if (!bgr) return listed_at(bgr.status(), tf.rgb_entry);
       if (bgr->cols != cam.width || bgr->rows != cam.height) {
-        return error(ErrorCode::kBadInput, tf.rgb_path + ": size differs from the depth image's");
+        return listed_at(
+            error(ErrorCode::kBadInput, tf.rgb_path + ": size differs from the depth image's"),
+            tf.rgb_entry);
       }
       in.frame.rgb = Image<pipeline::Rgb8>(cam.width, cam.height);
       for (int y = 0; y < cam.height; ++y) {

@@ -64,6 +64,7 @@ Result<double> parse_number(const std::string& s, const fs::path& file, int line
 struct Stamped {
   double t;
   std::string file;
+  std::string entry;  // "FILE:LINE" of the list entry
 };
 
 Result<std::vector<Stamped>> read_list(const fs::path& path) {
@@ -77,7 +78,7 @@ Result<std::vector<Stamped>> read_list(const fs::path& path) {
       return error(ErrorCode::kBadInput,
                    path.string() + ":" + std::to_string(l.number) + ": timestamps go backwards");
     }
-    out.push_back({*t, l.fields[1]});
+    out.push_back({*t, l.fields[1], path.string() + ":" + std::to_string(l.number)});
   }
   return out;
 }
@@ -157,6 +158,7 @@ Result<TumSequence> read_tum_sequence(const std::string& dir, const TumOptions& 
     TumFrame f;
     f.timestamp = d.t;
     f.depth_path = (root / d.file).string();
+    f.depth_entry = d.entry;
     f.T_WC = *T;
     if (!rgb.empty()) {
       auto it = std::lower_bound(rgb.begin(), rgb.end(), d.t,
@@ -166,6 +168,7 @@ Result<TumSequence> read_tum_sequence(const std::string& dir, const TumOptions& 
       if (it != rgb.begin() && (!best || d.t - (it - 1)->t < best->t - d.t)) best = &*(it - 1);
       if (best && std::abs(best->t - d.t) <= options.max_rgb_offset_s) {
         f.rgb_path = (root / best->file).string();
+        f.rgb_entry = best->entry;
       }
     }
     if (!options.masks_dir.empty()) {

@@ -24,10 +24,12 @@ struct TumOptions {
 };
 
 struct TumFrame {
-  double timestamp = 0.0;  // seconds, as in the files
-  std::string depth_path;  // absolute or relative to the current directory
-  std::string rgb_path;    // empty when no rgb image is near enough
-  std::string mask_path;   // empty when no mask folder or no file of that name
+  double timestamp = 0.0;   // seconds, as in the files
+  std::string depth_path;   // absolute or relative to the current directory
+  std::string rgb_path;     // empty when no rgb image is near enough
+  std::string mask_path;    // empty when no mask folder or no file of that name
+  std::string depth_entry;  // where depth_path is listed, "DIR/depth.txt:LINE", for errors
+  std::string rgb_entry;    // where rgb_path is listed, "DIR/rgb.txt:LINE"
   Eigen::Isometry3d T_WC = Eigen::Isometry3d::Identity();
 };
 

@@ -611,7 +611,24 @@ Result<RecoveryReport> recover_impl(
   // The damaged file's own statistics, when its summary survived.
   std::optional<uint64_t> declared_messages;
   if (auto rd = Reader::open_bytes(file); rd && rd->statistics() && rd->has_summary()) {
-    declared_messages = rd->statistics()->message_count;
+    // A summary without a CRC may itself be damaged: its count is used only when it agrees
+    // with the per-channel counts and with what the file could hold (a message record is at
+    // least 31 bytes, in the file or in a chunk's uncompressed records).
+    const Statistics stats = *rd->statistics();
+    uint64_t per_channel = 0, room = b.size();
+    for (const auto& [id, n] : stats.channel_message_counts) per_channel += n;
+    for (const auto& ci : rd->chunk_indexes()) room += ci.uncompressed_size;
+    const bool consistent =
+        (stats.channel_message_counts.empty() || per_channel == stats.message_count) &&
+        stats.message_count <= room / 31;
+    if (consistent) {
+      declared_messages = stats.message_count;
+    } else {
+      r.note(rd->footer() ? rd->footer()->summary_start : 0,
+             "the summary's Statistics record is inconsistent (it claims " +
+                 std::to_string(stats.message_count) +
+                 " messages); not used to count what was lost");
+    }
   }
 
   bool ended = false;

@@ -231,6 +231,44 @@ TEST(Recover, DropsChunksWhoseCrcFailsUnlessAskedToKeepThem) {
   }
 }
 
+// A summary without a CRC can be damaged unnoticed: a Statistics record claiming 2^50 messages
+// must not turn into "lost about 2^50 messages".
+TEST(Recover, IgnoresAnInconsistentStatisticsRecord) {
+  std::vector<uint8_t> file;
+  WriterOptions o;
+  o.profile = "t";
+  o.chunk_size = 600;
+  o.flush_interval_ns = 0;
+  o.crc_summary = false;
+  auto w = Writer::to_buffer(&file, o);
+  std::mt19937_64 rng(99);
+  const auto sent = test::write_log(*w, rng, 40, 60);
+  ASSERT_TRUE(w->close());
+  auto footer = Reader::open_buffer(file)->footer();
+  ASSERT_TRUE(footer && footer->summary_start > 0 && footer->summary_crc == 0);
+  uint64_t at = footer->summary_start;
+  bool patched = false;
+  while (at + 9 <= file.size() && !patched) {
+    uint64_t len = 0;
+    std::memcpy(&len, &file[at + 1], 8);
+    if (file[at] == static_cast<uint8_t>(Opcode::kStatistics)) {
+      const uint64_t claimed = uint64_t{1} << 50;
+      std::memcpy(&file[at + 9], &claimed, 8);  // message_count is the first field
+      patched = true;
+    }
+    at += 9 + len;
+  }
+  ASSERT_TRUE(patched);
+  std::vector<uint8_t> out;
+  auto rep = recover_buffer(file, "stats.mcap", &out, {});
+  ASSERT_TRUE(rep) << rep.status().message();
+  EXPECT_EQ(rep->messages_kept, sent.size());
+  EXPECT_EQ(rep->messages_lost_estimate, 0u);
+  bool noted = false;
+  for (const auto& n : rep->notes) noted |= n.find("Statistics record is inconsistent") != n.npos;
+  EXPECT_TRUE(noted);
+}
+
 TEST(Recover, ResynchronisesAfterGarbageInTheMiddle) {
   std::vector<Sent> sent;
   auto file = small_log(&sent, Compression::kZstd);

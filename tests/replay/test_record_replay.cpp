@@ -332,6 +332,15 @@ TEST(RecordReplay, TumSequenceImportsAndReplays) {
   ASSERT_TRUE(rep.is_ok()) << rep.status().message();
   EXPECT_FALSE(rep->divergence);
   EXPECT_EQ(rep->frames, 6u);
+  // A bad image is named with the list entry that named it.
+  std::ofstream(seq / "depth" / "0003.png", std::ios::trunc).close();
+  auto bad = recorder::import_tum(seq.string(), (dir / "bad.mcap").string(), o);
+  ASSERT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.status().message().find("0003.png: empty"), std::string::npos)
+      << bad.status().message();
+  EXPECT_NE(bad.status().message().find("(listed at " + (seq / "depth.txt").string() + ":5)"),
+            std::string::npos)
+      << bad.status().message();
   fs::remove_all(dir);
 }
 
