@@ -50,7 +50,7 @@ const CLI::Validator& positive() {
 }
 
 bool output_is_not_input(const std::string& verb, const std::string& out,
-                         std::initializer_list<std::string> inputs) {
+                         std::span<const std::string> inputs) {
   for (const auto& in : inputs) {
     std::error_code ec;
     if (in.empty() || !std::filesystem::exists(out, ec)) continue;

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/verb.hpp"
+#include "common/json_parse.hpp"
 #include "common/read_file.hpp"
 #include "pipeline/config_yaml.hpp"
 #include "recorder/tum_import.hpp"
@@ -56,8 +57,13 @@ int run_import(const ImportArgs& a) {
       std::cerr << "semexp import: " << text.status().message() << "\n";
       return kExitBadInput;
     }
+    auto parsed = parse_json(*text, a.mask_classes);
+    if (!parsed) {
+      std::cerr << "semexp import: " << parsed.status().message() << "\n";
+      return kExitBadInput;
+    }
     try {
-      const auto j = nlohmann::json::parse(*text);
+      const nlohmann::json& j = *parsed;
       if (!j.is_object()) throw std::runtime_error("expected an object of id: class");
       for (const auto& [k, v] : j.items()) {
         size_t used = 0;

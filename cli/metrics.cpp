@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -24,6 +25,13 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 int run_metrics(const MetricsArgs& a) {
   for (const auto& out : {a.output, a.json_out}) {
     if (!out.empty() && !output_is_not_input("metrics", out, {a.file, a.gt})) return kExitBadInput;
+  }
+  if (!a.output.empty() && !a.json_out.empty() &&
+      std::filesystem::absolute(a.output).lexically_normal() ==
+          std::filesystem::absolute(a.json_out).lexically_normal()) {
+    std::cerr << "semexp metrics: -o and --metrics-json both name " << a.output
+              << "; one would replace the other\n";
+    return kExitBadInput;
   }
   metrics::LogMetricsOptions o;
   o.gt_scene = a.gt;

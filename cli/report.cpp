@@ -2,8 +2,11 @@
 // files (metrics/report.hpp); report.csv and report.json are written beside the HTML.
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <set>
 
 #include "cli/verb.hpp"
 #include "metrics/metrics_file.hpp"
@@ -26,12 +29,40 @@ int run_report(const ReportArgs& args) {
     std::cerr << "semexp report: " << files.status().message() << "\n";
     return kExitBadInput;
   }
+  // The report's own files must not replace a metrics.json it reads.
+  auto outputs = metrics::report_files(args.output);
+  if (!outputs) {
+    std::cerr << "semexp report: " << outputs.status().message() << "\n";
+    return kExitBadInput;
+  }
+  std::vector<std::string> input_names;
+  for (const auto& p : *files) input_names.push_back(p.string());
+  for (const auto& out : *outputs) {
+    if (!output_is_not_input("report", out.string(), input_names)) return kExitBadInput;
+  }
+  // Each run counts once: a file reached twice (named and below a named folder) is read once,
+  // and two files of the same log are an error, since one run would weigh twice.
   std::vector<metrics::ReportRun> runs;
+  std::set<std::filesystem::path> seen_files;
+  std::map<std::string, std::string> file_of_log;
   for (const auto& path : *files) {
+    std::error_code ec;
+    const auto canonical = std::filesystem::weakly_canonical(path, ec);
+    if (!seen_files.insert(ec ? path : canonical).second) continue;
     auto m = metrics::read_metrics_file(path);
     if (!m) {
       std::cerr << "semexp report: " << m.status().message() << "\n";
       return kExitBadInput;
+    }
+    const auto [at, fresh] = file_of_log.emplace(m->run.log_sha256, path.string());
+    if (!fresh) {
+      std::cerr << "semexp report: " << path.string() << ": the same run (log sha256 "
+                << m->run.log_sha256 << ") as " << at->second << "; give each run once\n";
+      return kExitBadInput;
+    }
+    for (const auto& w : m->log_warnings) {
+      std::cerr << "semexp report: warning: " << path.string()
+                << ": its log was read only in part: " << w << "\n";
     }
     runs.push_back({std::move(m).value(), path.string()});
   }

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <initializer_list>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -41,7 +42,11 @@ const CLI::Validator& positive();          // a finite number > 0
 // Whether `out` may be written: false, with an error line from `verb`, when it names one of
 // `inputs` (also through another path or a link), since writing it would destroy that input.
 bool output_is_not_input(const std::string& verb, const std::string& out,
-                         std::initializer_list<std::string> inputs);
+                         std::span<const std::string> inputs);
+inline bool output_is_not_input(const std::string& verb, const std::string& out,
+                                std::initializer_list<std::string> inputs) {
+  return output_is_not_input(verb, out, std::span<const std::string>(inputs.begin(), inputs.end()));
+}
 
 // Whether the new log `out` may be created: false, with an error line from `verb`, when a file
 // is already there and not `force`: a recorded flight is not overwritten by accident.

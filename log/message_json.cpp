@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/json_parse.hpp"
+
 namespace semexp::log {
 
 std::string base64_encode(std::span<const uint8_t> data) {
@@ -73,9 +75,9 @@ Result<std::string> MessageJsonDecoder::to_json(const EncodedMessage& m) {
   }
   if (m.message_encoding == "json") {
     const auto* begin = reinterpret_cast<const char*>(m.data.data());
-    nlohmann::json j = nlohmann::json::parse(begin, begin + m.data.size(), nullptr, false);
-    if (j.is_discarded()) return error(ErrorCode::kBadInput, "json message does not parse");
-    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    auto j = parse_json(std::string_view(begin, m.data.size()), "json message");
+    if (!j) return j.status();
+    return j->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
   nlohmann::json j;
   j["encoding"] = std::string(m.message_encoding);

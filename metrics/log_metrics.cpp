@@ -90,9 +90,19 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   if (!reader) return reader.status();
   // Each sample evaluates the whole reconstruction (seconds on a house): a series is bounded.
   constexpr double kMaxSamples = 1000;
-  if (const auto& st = reader->mcap().statistics();
-      st && st->message_end_time > st->message_start_time) {
-    const double span_s = double(st->message_end_time - st->message_start_time) / 1e9;
+  // The log's span from its statistics, or, without them (a truncated log), from its chunks.
+  uint64_t first_ns = UINT64_MAX, last_ns_in_log = 0;
+  if (const auto& st = reader->mcap().statistics(); st && st->message_count > 0) {
+    first_ns = st->message_start_time;
+    last_ns_in_log = st->message_end_time;
+  } else {
+    for (const auto& c : reader->mcap().chunk_indexes()) {
+      first_ns = std::min(first_ns, c.message_start_time);
+      last_ns_in_log = std::max(last_ns_in_log, c.message_end_time);
+    }
+  }
+  if (last_ns_in_log > first_ns) {
+    const double span_s = double(last_ns_in_log - first_ns) / 1e9;
     if (span_s / options.every_s > kMaxSamples) {
       char buf[160];
       std::snprintf(buf, sizeof buf,
@@ -167,6 +177,14 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
         last_ns = call.time_ns;
         pending = true;
         if (call.time_ns >= next_ns) {
+          // A log without statistics (a truncated one) is bounded here, as it is read.
+          if (m.series.time_s.size() >= size_t(kMaxSamples)) {
+            char buf[160];
+            std::snprintf(buf, sizeof buf, "--every %g s: more than %.0f samples of %s",
+                          options.every_s, kMaxSamples, log_path.c_str());
+            failure = error(ErrorCode::kInvalidArgument, buf);
+            return false;
+          }
           next_ns = call.time_ns / every_ns * every_ns + every_ns;  // the next multiple after it
           return sample(p, call.time_ns);
         }

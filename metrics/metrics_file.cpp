@@ -5,7 +5,11 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string_view>
 
+#include "common/json_parse.hpp"
 #include "common/read_file.hpp"
 
 namespace semexp::metrics {
@@ -23,6 +27,24 @@ Result<double> read_number(const nlohmann::ordered_json& j, const std::string& n
   const double v = j.get<double>();
   if (!std::isfinite(v)) return bad(name, where + " is not finite");
   return v;
+}
+
+// What is wrong with `v` as a value of metric `key`, or nothing: shares lie in [0, 1], the other
+// metrics semexp writes (volumes, counts, distances, times) are not negative, and no value is
+// beyond 1e15 (a plot could not place it).
+std::optional<std::string> value_problem(std::string_view key, double v) {
+  if (std::isnan(v)) return std::nullopt;
+  if (std::abs(v) > 1e15) return "is beyond 1e15";
+  const bool share = key == "objects_found" || key.starts_with("completeness_") ||
+                     key.starts_with("observed_") || key.ends_with("_share");
+  if (share && (v < 0.0 || v > 1.0)) return "is a share but not in [0, 1]";
+  static const std::set<std::string, std::less<>> kNonNegative = [] {
+    std::set<std::string, std::less<>> keys = {"time_s"};
+    for (const auto& [k, unused] : SnapshotMetrics{}.values()) keys.insert(k);
+    return keys;
+  }();
+  if (v < 0.0 && kNonNegative.count(key)) return "is negative";
+  return std::nullopt;
 }
 
 Result<std::string> read_string(const nlohmann::ordered_json& run, const char* key,
@@ -65,12 +87,12 @@ std::string to_metrics_json(const RunMetrics& m) {
   run["scene"] = m.run.scene;
   run["method"] = m.run.method;
   run["seed"] = m.run.seed;
-  auto config = nlohmann::ordered_json::parse(m.run.config, nullptr, /*allow_exceptions=*/false);
-  if (config.is_discarded()) config = m.run.config;
-  run["config"] = std::move(config);
+  auto config = parse_json<nlohmann::ordered_json>(m.run.config, "config");
+  run["config"] = config ? std::move(config).value() : nlohmann::ordered_json(m.run.config);
   run["version"] = m.run.version;
   run["log_sha256"] = m.run.log_sha256;
   if (!m.run.log.empty()) run["log"] = m.run.log;
+  if (!m.log_warnings.empty()) run["log_warnings"] = m.log_warnings;
   // nlohmann's default object sorts keys; keep `final` in the given order with ordered_json.
   nlohmann::ordered_json final_values = nlohmann::ordered_json::object();
   for (const auto& [k, v] : m.final_values) {
@@ -92,9 +114,9 @@ std::string to_metrics_json(const RunMetrics& m) {
 }
 
 Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& name) {
-  nlohmann::ordered_json root =
-      nlohmann::ordered_json::parse(text.begin(), text.end(), nullptr, /*allow_exceptions=*/false);
-  if (root.is_discarded()) return bad(name, "not valid JSON");
+  auto parsed = parse_json<nlohmann::ordered_json>(text, name);
+  if (!parsed) return parsed.status();
+  const nlohmann::ordered_json root = std::move(parsed).value();
   if (!root.is_object()) return bad(name, "not a JSON object");
   const auto schema = root.find("schema");
   if (schema == root.end() || !schema->is_string()) return bad(name, "schema is missing");
@@ -121,12 +143,20 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
   const auto config = run_j.find("config");
   if (config == run_j.end()) return bad(name, "run.config is missing");
   m.run.config = config->is_string() ? config->get<std::string>() : config->dump();
+  if (const auto w = run_j.find("log_warnings"); w != run_j.end()) {
+    if (!w->is_array()) return bad(name, "run.log_warnings is not an array");
+    for (const auto& s : *w) {
+      if (!s.is_string()) return bad(name, "run.log_warnings holds a non-string");
+      m.log_warnings.push_back(s.get<std::string>());
+    }
+  }
 
   const auto fin = root.find("final");
   if (fin == root.end() || !fin->is_object()) return bad(name, "final is missing");
   for (auto it = fin->begin(); it != fin->end(); ++it) {
     auto v = read_number(it.value(), name, "final." + it.key());
     if (!v) return v.status();
+    if (auto why = value_problem(it.key(), *v)) return bad(name, "final." + it.key() + " " + *why);
     m.final_values.emplace_back(it.key(), *v);
   }
   for (const char* key : kRequiredFinalKeys) {
@@ -145,6 +175,9 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
       auto v =
           read_number(it.value()[k], name, "series." + it.key() + "[" + std::to_string(k) + "]");
       if (!v) return v.status();
+      if (auto why = value_problem(it.key(), *v)) {
+        return bad(name, "series." + it.key() + "[" + std::to_string(k) + "] " + *why);
+      }
       values.push_back(*v);
     }
     if (it.key() == "time_s") {

@@ -14,7 +14,9 @@
 //                                           // parses as JSON, else the text, e.g. YAML)
 //       "version": "semexp 0.1.0 (abc123)", // the version that recorded the log
 //       "log_sha256": "64 hex digits",      // checksum of the log file
-//       "log": "runs/semantic-3.mcap"       // optional: where the log was
+//       "log": "runs/semantic-3.mcap",      // optional: where the log was
+//       "log_warnings": ["..."]             // optional: the log was read only in part (it
+//                                           // was truncated or damaged); the reader's words
 //     },
 //     "final": {                            // the values at the end of the run
 //       "explored_volume_m3": 123.4,        // required keys: these nine ...
@@ -71,8 +73,8 @@ struct RunMetrics {
   RunInfo run;
   std::vector<std::pair<std::string, double>> final_values;  // in file order
   RunSeries series;
-  // Not in metrics.json: the reader's warnings when the log could be read only in part (the
-  // metrics then cover the part that was read).
+  // The reader's warnings when the log could be read only in part (the metrics then cover the
+  // part that was read): run.log_warnings in metrics.json.
   std::vector<std::string> log_warnings;
 
   double final_value(const std::string& key) const;  // NaN when absent

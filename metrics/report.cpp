@@ -1,6 +1,7 @@
 #include "metrics/report.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -215,7 +216,8 @@ svg .nodata{fill:#999;font-size:16px}table{border-collapse:collapse;font-size:13
 th,td{border:1px solid #ddd;padding:4px 8px;text-align:right;vertical-align:top}th{background:#f0f0f0}
 td.l,th.l{text-align:left}code,pre{font-family:ui-monospace,Menlo,Consolas,monospace;font-size:12px}
 pre{margin:0;max-width:520px;max-height:240px;overflow:auto;white-space:pre-wrap;text-align:left}
-.swatch{display:inline-block;width:10px;height:10px;margin-right:4px;border-radius:2px})";
+.swatch{display:inline-block;width:10px;height:10px;margin-right:4px;border-radius:2px}
+td.warn{color:#a40;background:#fff6e8})";
 
 }  // namespace
 
@@ -247,11 +249,17 @@ std::string html_escape(std::string_view text) {
 }
 
 ReportOutput build_report(std::span<const ReportRun> runs, const ReportOptions& options) {
-  // Methods in name order, each with its runs in input order.
+  // Methods in name order, each with its runs in input order. Runs on different scenes are not
+  // pooled: with more than one scene, a group is one method on one scene, "method @ scene".
+  std::set<std::string> run_scenes;
+  for (const auto& r : runs) run_scenes.insert(r.metrics.run.scene);
   std::map<std::string, MethodData> by_name;
   for (const auto& r : runs) {
-    auto& m = by_name[r.metrics.run.method];
-    m.name = r.metrics.run.method;
+    const RunInfo& info = r.metrics.run;
+    const std::string group =
+        run_scenes.size() > 1 ? info.method + " @ " + info.scene : info.method;
+    auto& m = by_name[group];
+    m.name = group;
     m.series.push_back(&r.metrics.series);
     m.runs.push_back(&r.metrics);
   }
@@ -360,7 +368,8 @@ ReportOutput build_report(std::span<const ReportRun> runs, const ReportOptions& 
                     {"version", i.version},
                     {"log_sha256", i.log_sha256},
                     {"log", i.log},
-                    {"config", i.config}});
+                    {"config", i.config},
+                    {"log_warnings", r.metrics.log_warnings}});
     }
     j["runs"] = std::move(rs);
     // Invalid UTF-8 from a file must not throw: replace it.
@@ -439,11 +448,28 @@ ReportOutput build_report(std::span<const ReportRun> runs, const ReportOptions& 
         << (i.log.empty() ? "" : "<br>" + html_escape(i.log)) << "</code></td><td class=\"l\">"
         << "<details><summary>show</summary><pre>" << html_escape(i.config)
         << "</pre></details></td></tr>\n";
+      for (const auto& w : r.metrics.log_warnings) {
+        h << "<tr><td></td><td class=\"l warn\" colspan=\"6\">log read only in part: "
+          << html_escape(w) << "</td></tr>\n";
+      }
     }
     h << "</table>\n</body>\n</html>\n";
     out.html = h.str();
   }
   return out;
+}
+
+Result<std::vector<std::filesystem::path>> report_files(const std::filesystem::path& html_path) {
+  std::string ext = html_path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".html" && ext != ".htm") {
+    return error(ErrorCode::kInvalidArgument,
+                 html_path.string() + ": the report needs an .html file name");
+  }
+  std::filesystem::path csv = html_path, json = html_path;
+  csv.replace_extension(".csv");
+  json.replace_extension(".json");
+  return std::vector<std::filesystem::path>{html_path, csv, json};
 }
 
 Status write_report(const ReportOutput& report, const std::filesystem::path& html_path) {
@@ -455,16 +481,11 @@ Status write_report(const ReportOutput& report, const std::filesystem::path& htm
     if (!out) return error(ErrorCode::kIo, p.string() + ": write failed");
     return Status::ok();
   };
-  std::filesystem::path csv = html_path, json = html_path;
-  csv.replace_extension(".csv");
-  json.replace_extension(".json");
-  if (csv == html_path || json == html_path) {
-    return error(ErrorCode::kInvalidArgument,
-                 html_path.string() + ": the report needs an .html file name");
-  }
-  if (Status s = write(html_path, report.html); !s) return s;
-  if (Status s = write(csv, report.csv); !s) return s;
-  return write(json, report.json);
+  auto files = report_files(html_path);
+  if (!files) return files.status();
+  if (Status s = write((*files)[0], report.html); !s) return s;
+  if (Status s = write((*files)[1], report.csv); !s) return s;
+  return write((*files)[2], report.json);
 }
 
 }  // namespace semexp::metrics

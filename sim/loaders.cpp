@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -13,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "common/json_parse.hpp"
 #include "common/read_file.hpp"
 #include "sim/ply.hpp"
 #include "sim/scene.hpp"
@@ -121,11 +123,12 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
 
   auto jbytes = read_file(json_path);
   if (!jbytes) return jbytes.status();
-  nlohmann::json j = nlohmann::json::parse(jbytes.value(), nullptr, false);
+  auto parsed = parse_json(jbytes.value(), json_path);
+  if (!parsed) return parsed.status();
+  const nlohmann::json j = std::move(parsed).value();
   auto jfail = [&](const std::string& what) {
     return Status(ErrorCode::kBadInput, json_path + ": " + what);
   };
-  if (j.is_discarded()) return jfail("not valid JSON");
   if (!j.is_object() || !j.contains("instances") || !j["instances"].is_array()) {
     return jfail("no 'instances' array");
   }
@@ -342,6 +345,21 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
   if (!bytes) return bytes.status();
   Assimp::Importer importer;
   const std::string ext = lower(fs::path(path).extension().string());
+  // assimp's glTF JSON parser recurses per level of nesting: a pathological file is refused
+  // here rather than overflowing the stack. A .glb's JSON is its first chunk (after a 12-byte
+  // header and the chunk's 8-byte length and type).
+  if (ext == ".gltf" || ext == ".glb") {
+    std::string_view json(*bytes);
+    if (ext == ".glb") {
+      uint32_t len = 0;
+      if (json.size() >= 20) std::memcpy(&len, json.data() + 12, 4);
+      json = json.size() >= 20 ? json.substr(20, len) : std::string_view();
+    }
+    if (json_nesting_depth(json) > kMaxJsonDepth) {
+      return Status(ErrorCode::kBadInput, path + ": JSON nested deeper than " +
+                                              std::to_string(kMaxJsonDepth) + " levels");
+    }
+  }
   // From the path, not the bytes: text formats reference side files (buffers, materials).
   const aiScene* ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
   if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {

@@ -211,6 +211,26 @@ TEST(CliCampaign, RunsEveryFlightRecordsFailuresResumesAndReports) {
   EXPECT_NE(r.out.find("2 runs"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(dir / "again.csv"));
   EXPECT_TRUE(fs::exists(dir / "again.json"));
+  // A run named twice counts once; a copy of its metrics.json is the same run, an error.
+  const fs::path one = out / "runs" / "aws_small_house-semantic-1" / "metrics.json";
+  r = semexp({"report", out.string(), one.string(), "-o", html.string()}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 runs"), std::string::npos) << r.out;
+  fs::create_directories(dir / "copy");
+  fs::copy_file(one, dir / "copy" / "metrics.json");
+  r = semexp({"report", out.string(), (dir / "copy").string(), "-o", html.string()}, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("the same run"), std::string::npos) << r.err;
+  // The report's .json beside its .html would replace an input: refused, the input kept.
+  const std::string kept_metrics = slurp(dir / "copy" / "metrics.json");
+  r = semexp({"report", (dir / "copy").string(), "-o", (dir / "copy" / "metrics.html").string()},
+             dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("would destroy the input"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir / "copy" / "metrics.json"), kept_metrics);
+  r = semexp({"report", (dir / "copy").string(), "-o", (dir / "copy" / "metrics").string()}, dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("needs an .html file name"), std::string::npos) << r.err;
 }
 
 TEST(CliCampaign, BadArgumentsAreRefusedBeforeAnyFlight) {

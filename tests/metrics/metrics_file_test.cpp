@@ -94,9 +94,24 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
   expect_error(s, "series.objects_found[1] is not a number");
   s = good;
   s.replace(s.find("1.5"), 3, "-1 ");
-  expect_error(s, "time_s[1] goes back in time");
+  expect_error(s, "series.time_s[1] is negative");
+  // Values no metric can take: a share beyond 1, a negative distance, a huge number.
   s = good;
-  s.replace(s.find("0.25"), 4, "0   ,7");
+  s.replace(s.find("0.25"), 4, "1.25");
+  expect_error(s, "series.objects_found[1] is a share but not in [0, 1]");
+  s = good;
+  s.replace(s.find("\"accuracy_obj_m\": 0.5"), 21, "\"accuracy_obj_m\": -0.5");
+  expect_error(s, "final.accuracy_obj_m is negative");
+  s = good;
+  s.replace(s.find("\"explored_volume_m3\": 0.5"), 25, "\"explored_volume_m3\": 1e300");
+  expect_error(s, "final.explored_volume_m3 is beyond 1e15");
+  // A configuration nested too deeply to copy or print safely.
+  s = good;
+  s.replace(s.find("\"planner\""), 0,
+            "\"deep\": " + std::string(100000, '[') + std::string(100000, ']') + ", ");
+  expect_error(s, "x.json: JSON nested deeper than 512 levels");
+  s = good;
+  s.replace(s.find("0.25"), 4, "0   ,0");
   expect_error(s, "series objects_found has 3 values for 2 times");
 }
 

@@ -66,6 +66,22 @@ TEST(Report, EscapesEveryStringFromTheFiles) {
   EXPECT_EQ(j["runs"][0]["scene"], kEvil);
 }
 
+TEST(Report, NeverPoolsScenesAndMarksPartlyReadRuns) {
+  auto runs = synthetic_runs(false, false);
+  for (size_t i = 0; i < runs.size(); i += 2) runs[i].metrics.run.scene = "other_house";
+  runs[1].metrics.log_warnings = {"r.mcap: byte 300: file ends without a footer"};
+  const auto r = build_report(runs, {});
+  const auto j = nlohmann::json::parse(r.json);
+  EXPECT_EQ(j["methods"],
+            nlohmann::json::array({"classic @ aws_small_house", "classic @ other_house",
+                                   "semantic @ aws_small_house", "semantic @ other_house"}));
+  EXPECT_EQ(j["runs"][1]["log_warnings"][0], "r.mcap: byte 300: file ends without a footer");
+  EXPECT_NE(r.html.find("log read only in part: r.mcap: byte 300"), std::string::npos);
+  // One scene: groups are the methods.
+  const auto one = nlohmann::json::parse(build_report(synthetic_runs(false, false), {}).json);
+  EXPECT_EQ(one["methods"], nlohmann::json::array({"classic", "semantic"}));
+}
+
 TEST(Report, NumbersInCsvAndJsonAgree) {
   const auto runs = synthetic_runs(false, false);
   ReportOptions o;
