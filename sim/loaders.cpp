@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -71,10 +72,23 @@ Result<PlyMesh> ply_mesh(const PlyFile& ply, const std::string& label) {
         Eigen::Vector3f(float(px->values[i]), float(py->values[i]), float(pz->values[i]));
   }
   if (has_color) {
+    // Integer colours are 0..255; float ones 0..1 (the convention of PLY writers that store
+    // float colours), both clamped. A NaN colour is an error.
     m.colors.resize(ve->count);
-    auto to8 = [](double v) { return uint8_t(std::clamp(v, 0.0, 255.0)); };
-    for (uint64_t i = 0; i < ve->count; ++i) {
-      m.colors[i] = {to8(pr->values[i]), to8(pg->values[i]), to8(pb->values[i])};
+    for (const PlyProperty* p : {pr, pg, pb}) {
+      const double scale =
+          p->type == "float" || p->type == "float32" || p->type == "double" || p->type == "float64"
+              ? 255.0
+              : 1.0;
+      const size_t channel = p == pr ? 0 : p == pg ? 1 : 2;
+      for (uint64_t i = 0; i < ve->count; ++i) {
+        const double v = p->values[i] * scale;
+        if (std::isnan(v)) {
+          return fail("element 'vertex' row " + std::to_string(i) + ": colour '" + p->name +
+                      "' is not a number");
+        }
+        m.colors[i][channel] = uint8_t(std::lround(std::clamp(v, 0.0, 255.0)));
+      }
     }
   }
   m.faces.reserve(fe->count);
@@ -181,9 +195,19 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
   d.face_instance.resize(mesh->faces.size());
   for (size_t f = 0; f < mesh->faces.size(); ++f) {
     const double v = iid->values[mesh->face_rows[f]];
-    if (v < 0) {
+    if (v < 0 && v == std::floor(v)) {
       d.face_instance[f] = kNoInstance;
       continue;
+    }
+    if (!(v >= 0 && v < double(kNoInstance)) || v != std::floor(v)) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.17g", v);
+      return Status(ErrorCode::kBadInput, ply_path + ": element 'face' row " +
+                                              std::to_string(mesh->face_rows[f]) +
+                                              ": instance_id " + buf +
+                                              " is not a whole number "
+                                              "in 0.." +
+                                              std::to_string(kNoInstance - 1));
     }
     if (!ids.count(uint32_t(v))) {
       return Status(ErrorCode::kBadInput,
@@ -355,9 +379,43 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
       if (json.size() >= 20) std::memcpy(&len, json.data() + 12, 4);
       json = json.size() >= 20 ? json.substr(20, len) : std::string_view();
     }
-    if (json_nesting_depth(json) > kMaxJsonDepth) {
-      return Status(ErrorCode::kBadInput, path + ": JSON nested deeper than " +
-                                              std::to_string(kMaxJsonDepth) + " levels");
+    auto doc = parse_json(json, path);
+    if (!doc && json_nesting_depth(json) > kMaxJsonDepth) return doc.status();
+    // assimp also recurses per level of the node hierarchy: its depth (the longest chain of
+    // children, by Kahn's topological order; nodes in a cycle are left to assimp) is bounded.
+    if (doc && doc->is_object() && doc->contains("nodes") && (*doc)["nodes"].is_array()) {
+      const auto& nodes = (*doc)["nodes"];
+      const size_t n = nodes.size();
+      std::vector<std::vector<size_t>> children(n);
+      std::vector<size_t> parents(n, 0), depth(n, 1);
+      for (size_t i = 0; i < n; ++i) {
+        if (!nodes[i].is_object() || !nodes[i].contains("children")) continue;
+        const auto& c = nodes[i]["children"];
+        if (!c.is_array()) continue;
+        for (const auto& k : c) {
+          if (!k.is_number_unsigned() || k.get<uint64_t>() >= n) continue;
+          children[i].push_back(size_t(k.get<uint64_t>()));
+          ++parents[children[i].back()];
+        }
+      }
+      std::vector<size_t> ready;
+      for (size_t i = 0; i < n; ++i) {
+        if (parents[i] == 0) ready.push_back(i);
+      }
+      constexpr size_t kMaxNodeDepth = 1000;
+      while (!ready.empty()) {
+        const size_t u = ready.back();
+        ready.pop_back();
+        if (depth[u] > kMaxNodeDepth) {
+          return Status(ErrorCode::kBadInput,
+                        path + ": node " + std::to_string(u) + " lies " + std::to_string(depth[u]) +
+                            " levels deep; at most " + std::to_string(kMaxNodeDepth));
+        }
+        for (size_t v : children[u]) {
+          depth[v] = std::max(depth[v], depth[u] + 1);
+          if (--parents[v] == 0) ready.push_back(v);
+        }
+      }
     }
   }
   // From the path, not the bytes: text formats reference side files (buffers, materials).
@@ -380,7 +438,11 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
     const aiNode* node;
     Eigen::Matrix4f T;
   };
-  std::vector<Item> stack{{ai->mRootNode, T_up}};
+  // The root's own transform counts too (one top-level glTF node becomes assimp's root).
+  Eigen::Matrix4f T_root;
+  for (int r = 0; r < 4; ++r)
+    for (int k = 0; k < 4; ++k) T_root(r, k) = ai->mRootNode->mTransformation[r][k];
+  std::vector<Item> stack{{ai->mRootNode, T_up * T_root}};
   std::vector<Item> order;
   while (!stack.empty()) {
     Item it = stack.back();
@@ -492,7 +554,7 @@ Result<Scene> load_scene(const std::string& path, const LoadOptions& options) {
   std::string head;
   {
     std::ifstream in(path, std::ios::binary);
-    head.resize(64 * 1024);
+    head.resize(1 << 20);  // a header with many comments can pass 64 KiB
     in.read(head.data(), std::streamsize(head.size()));
     head.resize(size_t(in.gcount()));
   }

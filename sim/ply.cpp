@@ -2,6 +2,8 @@
 
 #include <bit>
 #include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
@@ -171,7 +173,10 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
     for (const auto& p : e.properties) {
       min_row += ascii ? 2 : size_t(type_size(p.is_list ? p.count_type : p.type));
     }
-    if (min_row > 0 && e.count > remaining_at_start / min_row + 1) {
+    // Rows without properties: nothing to read in binary, one (empty) line each in ASCII.
+    if (e.properties.empty() && !ascii) continue;
+    if (e.properties.empty()) min_row = 1;
+    if (e.count > remaining_at_start / min_row + 1) {
       return Status(ErrorCode::kBadInput, label + ": element '" + e.name + "' declares " +
                                               std::to_string(e.count) +
                                               " rows, more than the file can hold (truncated?)");
@@ -184,6 +189,16 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
         p.values.reserve(e.count);
       }
     }
+    // List items are indices: whole numbers that an int64 holds (a float list type could carry
+    // 5.7 or 1e20).
+    auto integral = [](double v) { return v == std::floor(v) && std::abs(v) < 9.2e18; };
+    auto not_integral = [&](uint64_t row, const PlyProperty& p, double v) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.17g", v);
+      return Status(ErrorCode::kBadInput, label + ": element '" + e.name + "' row " +
+                                              std::to_string(row) + ": list '" + p.name +
+                                              "' item " + buf + " is not a whole number below 2^63");
+    };
     for (uint64_t row = 0; row < e.count; ++row) {
       auto truncated = [&]() {
         return Status(ErrorCode::kBadInput, label + ": truncated in element '" + e.name + "' row " +
@@ -214,10 +229,11 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
           };
           if (!next(v)) return t > tok.size() || tok.empty() ? truncated() : bad();
           if (p.is_list) {
-            if (v < 0 || v > 1e6 || v != double(int64_t(v))) return bad();
+            if (!(v >= 0 && v <= 1e6) || v != std::floor(v)) return bad();
             for (int64_t i = 0; i < int64_t(v); ++i) {
               double item = 0;
               if (!next(item)) return bad();
+              if (!integral(item)) return not_integral(row, p, item);
               p.items.push_back(int64_t(item));
             }
             p.offsets.push_back(p.items.size());
@@ -232,14 +248,17 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
             if (bytes.size() - pos < cs) return truncated();
             const double n = decode(p.count_type, bytes.data() + pos, swap);
             pos += cs;
-            if (n < 0) {
+            if (!(n >= 0) || !integral(n)) {
               return Status(ErrorCode::kBadInput, label + ": element '" + e.name + "' row " +
-                                                      std::to_string(row) + ": negative count");
+                                                      std::to_string(row) +
+                                                      ": list count is not a whole number >= 0");
             }
             const size_t is = size_t(type_size(p.type));
             if ((bytes.size() - pos) / is < size_t(n)) return truncated();
             for (size_t i = 0; i < size_t(n); ++i) {
-              p.items.push_back(int64_t(decode(p.type, bytes.data() + pos, swap)));
+              const double item = decode(p.type, bytes.data() + pos, swap);
+              if (!integral(item)) return not_integral(row, p, item);
+              p.items.push_back(int64_t(item));
               pos += is;
             }
             p.offsets.push_back(p.items.size());

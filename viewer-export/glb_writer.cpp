@@ -48,12 +48,16 @@ class BinBuilder {
   json accessors_ = json::array();
 };
 
+// Positions and normals, from the Z-up world into glTF's Y-up frame (+Y up, +Z forward):
+// (x, y, z) -> (x, z, -y), a rotation of -90 degrees about x. Readers that follow the
+// specification (three.js, Blender, f3d, semexp's own loader) stand the scene upright again.
 int add_vec3(BinBuilder& b, const std::vector<Eigen::Vector3f>& v, bool with_bounds) {
   std::vector<float> flat;
   flat.reserve(v.size() * 3);
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
   Eigen::Vector3f hi = -lo;
-  for (const auto& p : v) {
+  for (const auto& w : v) {
+    const Eigen::Vector3f p(w.x(), w.z(), 0.0f - w.y());  // 0 - y: no -0 in the file
     flat.insert(flat.end(), {p.x(), p.y(), p.z()});
     lo = lo.cwiseMin(p);
     hi = hi.cwiseMax(p);

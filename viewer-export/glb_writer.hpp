@@ -2,6 +2,7 @@
 // glTF 2.0 binary (GLB) written by hand: one node per GlbNode, one mesh primitive per Drawable
 // (TRIANGLES, LINES or LINE_STRIP), POSITION (with min/max), NORMAL for triangles, COLOR_0 and
 // uint32 indices; a JSON chunk padded with spaces and a BIN chunk padded with zeros to 4 bytes.
+// glTF is Y-up: positions and normals are written as (x, z, -y) of the Z-up world.
 // Node names carry the layer, instance id and sanitised class; `extras` carry the raw values.
 
 #include <cstdint>

@@ -84,6 +84,28 @@ TEST(CliScene, TheBundledSceneLoadsFromAnyWorkingDirectory) {
       << missing.err;
 }
 
+// glTF is Y-up: the ground truth exported as GLB reads back (through the glTF convention)
+// upright, with the bundled scene's bounds.
+TEST(CliExport, GlbIsYUpAndReadsBackUpright) {
+  const fs::path dir = scratch();
+  const fs::path log = record_short_flight(dir);
+  const fs::path out = dir / "export";
+  CliRun r =
+      semexp({"export", log.string(), "--what", "gt", "--format", "glb", "-o", out.string()}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const CliRun scene = semexp({"scene", "info", "data/scenes/aws_small_house", "--json"}, dir);
+  const CliRun glb = semexp({"scene", "info", (out / "gt_000_scene.glb").string(), "--json"}, dir);
+  ASSERT_EQ(scene.code, 0) << scene.err;
+  ASSERT_EQ(glb.code, 0) << glb.err;
+  const auto a = nlohmann::json::parse(scene.out)["bounds"];
+  const auto b = nlohmann::json::parse(glb.out)["bounds"];
+  for (const char* end : {"min", "max"}) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(a[end][k].get<double>(), b[end][k].get<double>(), 1e-5) << end << k;
+    }
+  }
+}
+
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
   const fs::path dir = scratch();
   const fs::path log = record_short_flight(dir);

@@ -138,6 +138,49 @@ TEST(Loaders, GltfAndGlbAreYUpConvertedToZUp) {
   EXPECT_EQ(by_name(*s, "ArmChair_01")->class_name, "seating");
 }
 
+// A .gltf with its buffer beside it: one triangle (0,0,0), (1,0,0), (0,1,0) in glTF's frame,
+// under `nodes_json` whose last node holds the mesh.
+std::string write_gltf(const std::filesystem::path& dir, const std::string& nodes_json,
+                       const std::string& roots) {
+  std::filesystem::create_directories(dir);
+  const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  std::ofstream(dir / "tri.bin", std::ios::binary)
+      .write(reinterpret_cast<const char*>(tri), sizeof tri);
+  const std::string gltf =
+      R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":)" + roots + R"(}],"nodes":)" +
+      nodes_json +
+      R"(,"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"
+      R"("accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",)"
+      R"("min":[0,0,0],"max":[1,1,0]}],"bufferViews":[{"buffer":0,"byteLength":36}],)"
+      R"("buffers":[{"uri":"tri.bin","byteLength":36}]})";
+  const std::string path = (dir / "scene.gltf").string();
+  std::ofstream(path) << gltf;
+  return path;
+}
+
+TEST(Loaders, GltfRootNodeTransformIsApplied) {
+  // One top-level node becomes assimp's root: its translation was once dropped.
+  const auto dir = std::filesystem::temp_directory_path() / "semexp_gltf_root";
+  auto s = load_scene(write_gltf(dir, R"([{"mesh":0,"translation":[5,0,0]}])", "[0]"));
+  ASSERT_TRUE(s.is_ok()) << s.status().message();
+  EXPECT_NEAR(s->bounds().min().x(), 5.0f, 1e-6f);
+  EXPECT_NEAR(s->bounds().max().x(), 6.0f, 1e-6f);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Loaders, GltfNodeChainTooDeepIsRefused) {
+  // assimp recurses per level: 20000 nested nodes overflowed the stack.
+  std::string nodes = "[";
+  for (int i = 0; i < 1500; ++i) nodes += R"({"children":[)" + std::to_string(i + 1) + "]},";
+  nodes += R"({"mesh":0}])";
+  const auto dir = std::filesystem::temp_directory_path() / "semexp_gltf_deep";
+  auto s = load_scene(write_gltf(dir, nodes, "[0]"));
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.status().message().find("levels deep; at most 1000"), std::string::npos)
+      << s.status().message();
+  std::filesystem::remove_all(dir);
+}
+
 void expect_error(const std::string& name, const std::vector<const char*>& parts) {
   auto s = load_scene(fixture(name));
   ASSERT_FALSE(s.is_ok()) << name;

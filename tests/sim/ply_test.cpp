@@ -90,6 +90,26 @@ TEST(Ply, BadInputs) {
       "end_header\n";
   l.push_back(char(200));
   expect_error(l, "truncated in element 'f' row 0");
+  // Indices in a float list must be whole numbers (5.7 was truncated to 5).
+  expect_error(
+      "ply\nformat ascii 1.0\nelement f 1\nproperty list uchar float i\nend_header\n3 0 1 5.7\n",
+      "list 'i' item 5.7");
+}
+
+TEST(Ply, ElementWithoutPropertiesIsSkippedAtOnce) {
+  // 10^18 rows of nothing: a binary file holds them in no bytes, and reading must not loop.
+  const std::string text =
+      "ply\nformat binary_little_endian 1.0\nelement junk 1000000000000000000\n"
+      "element v 1\nproperty uchar x\nend_header\n\x07";
+  auto r = parse_ply(text, "junk.ply");
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  ASSERT_NE(r->element("v"), nullptr);
+  EXPECT_EQ(r->element("v")->property("x")->values[0], 7.0);
+  // In ASCII each row is a line: the count is checked against the file.
+  auto a = parse_ply("ply\nformat ascii 1.0\nelement junk 1000000000000000000\nend_header\n",
+                     "junk.ply");
+  ASSERT_FALSE(a.is_ok());
+  EXPECT_NE(a.status().message().find("more than the file can hold"), std::string::npos);
 }
 
 TEST(Ply, FuzzedHeadersNeverCrash) {

@@ -74,8 +74,9 @@ TEST(Glb, ContainerAndAccessorsAreConsistent) {
   EXPECT_TRUE(box_prim["attributes"].contains("NORMAL"));
   const json& pos = doc["accessors"][int(box_prim["attributes"]["POSITION"])];
   EXPECT_EQ(pos["count"], 8);
-  EXPECT_EQ(pos["min"], json({0.0, 0.0, 0.0}));
-  EXPECT_EQ(pos["max"], json({1.0, 2.0, 3.0}));
+  // The box spans (0, 0, 0)..(1, 2, 3) in the Z-up world: (x, z, -y) in glTF's Y-up frame.
+  EXPECT_EQ(pos["min"], json({0.0, 0.0, -2.0}));
+  EXPECT_EQ(pos["max"], json({1.0, 3.0, 0.0}));
   EXPECT_EQ(doc["accessors"][int(box_prim["indices"])]["count"], 36);
   const json& path_prims = doc["meshes"][1]["primitives"];
   ASSERT_EQ(path_prims.size(), 2u);

@@ -74,7 +74,7 @@ TEST_F(ExportedHouse, F3dRendersTheGlb) {
   for (const char* name : {"background_t000020000ms.glb", "object_000003_chair_t000020000ms.glb"}) {
     const fs::path png = *dir_ / (std::string(name) + ".f3d.png");
     const int rc = test::run(xvfb + " -a " + f3d +
-                                 " --up=+Z --camera-azimuth-angle=30 --camera-elevation-angle=40"
+                                 " --camera-azimuth-angle=30 --camera-elevation-angle=40"
                                  " --resolution=640,480 --output=" +
                                  quote(png) + " " + quote(*dir_ / name),
                              *dir_ / (std::string(name) + ".f3d.log"));

@@ -49,6 +49,8 @@ async function main() {
     const blob = document.getElementById(layer.blob);
     if (!blob) throw new Error('missing embedded mesh ' + layer.blob);
     const object = (await parseGlb(loader, decodeBase64(blob.textContent))).scene;
+    object.rotation.x = Math.PI / 2;  // glTF is Y-up: back into the Z-up world
+    object.updateMatrixWorld(true);
     object.traverse((o) => {
       if (o.geometry && o.geometry.attributes.position) vertices += o.geometry.attributes.position.count;
     });
