@@ -5,12 +5,17 @@
 #include <unistd.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
+#include <set>
 #include <sstream>
+#include <string_view>
 
 #include "cli/verb.hpp"
 #include "metrics/metrics_file.hpp"
@@ -28,29 +33,50 @@ struct CampaignArgs {
   int jobs = 1;
 };
 
+// Digits only (no sign, space or suffix), at most 2^64 - 1.
+std::optional<uint64_t> parse_seed(std::string_view s) {
+  uint64_t v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || r.ec != std::errc() || r.ptr != s.data() + s.size()) return std::nullopt;
+  return v;
+}
+
 Result<std::vector<uint64_t>> parse_seeds(const std::string& text) {
   std::vector<uint64_t> out;
+  std::set<uint64_t> seen;
   std::stringstream s(text);
   for (std::string part; std::getline(s, part, ',');) {
-    try {
-      const auto dash = part.find('-');
-      size_t used = 0;
-      if (dash == std::string::npos) {
-        out.push_back(std::stoull(part, &used));
-        if (used != part.size()) throw std::invalid_argument("");
-      } else {
-        const uint64_t a = std::stoull(part.substr(0, dash));
-        const uint64_t b = std::stoull(part.substr(dash + 1));
-        if (b < a || b - a > 10000) throw std::invalid_argument("");
-        for (uint64_t v = a; v <= b; ++v) out.push_back(v);
-      }
-    } catch (const std::exception&) {
+    const auto dash = part.find('-');
+    const auto a = parse_seed(std::string_view(part).substr(0, dash));
+    const auto b =
+        dash == std::string::npos ? a : parse_seed(std::string_view(part).substr(dash + 1));
+    if (!a || !b || *b < *a || *b - *a > 10000) {
       return error(ErrorCode::kInvalidArgument,
-                   "--seeds: '" + part + "' is not a seed or a range like 1-5");
+                   "--seeds: '" + part + "' is not a seed or a range like 1-5 (of at most 10001)");
+    }
+    for (uint64_t v = *a;; ++v) {  // up to b inclusive, without wrapping past 2^64 - 1
+      if (!seen.insert(v).second) {
+        return error(ErrorCode::kInvalidArgument,
+                     "--seeds: seed " + std::to_string(v) + " is given twice");
+      }
+      out.push_back(v);
+      if (v == *b) break;
     }
   }
   if (out.empty()) return error(ErrorCode::kInvalidArgument, "--seeds: empty");
   return out;
+}
+
+// A scene's runs are named after its file or folder name ("s/base/" is "base").
+std::string scene_run_name(const std::string& scene) {
+  fs::path p = fs::path(scene).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  std::string name = p.filename().string();
+  if (name.empty() || name == "." || name == "..") {
+    std::error_code ec;
+    name = fs::weakly_canonical(fs::path(scene), ec).filename().string();
+  }
+  return name.empty() ? "scene" : name;
 }
 
 struct RunSpec {
@@ -118,7 +144,26 @@ int run_campaign(const CampaignArgs& a) {
       std::cerr << "semexp campaign: --methods: '" << m << "' is not semantic or classic\n";
       return kExitBadInput;
     }
+    if (std::find(methods.begin(), methods.end(), m) != methods.end()) {
+      std::cerr << "semexp campaign: --methods: '" << m << "' is given twice\n";
+      return kExitBadInput;
+    }
     methods.push_back(m);
+  }
+  if (methods.empty()) {
+    std::cerr << "semexp campaign: --methods: empty\n";
+    return kExitBadInput;
+  }
+  // Runs are folders named scene-method-seed: two scenes of one name would share them.
+  std::map<std::string, std::string> scene_of_name;
+  for (const auto& scene : a.scenes) {
+    const auto [at, fresh] = scene_of_name.emplace(scene_run_name(scene), scene);
+    if (!fresh) {
+      std::cerr << "semexp campaign: --scenes: " << at->second << " and " << scene
+                << " are both named '" << at->first
+                << "', and runs are named by it; give each scene once, under its own name\n";
+      return kExitBadInput;
+    }
   }
   if (a.jobs < 1 || a.jobs > 64) {
     std::cerr << "semexp campaign: -j: must be in 1..64\n";
@@ -128,8 +173,7 @@ int run_campaign(const CampaignArgs& a) {
   for (const auto& scene : a.scenes) {
     for (const auto& m : methods) {
       for (uint64_t s : *seeds) {
-        const std::string name =
-            fs::path(scene).filename().string() + "-" + m + "-" + std::to_string(s);
+        const std::string name = scene_run_name(scene) + "-" + m + "-" + std::to_string(s);
         runs.push_back({scene, m, s, fs::path(a.output) / "runs" / name});
       }
     }

@@ -259,7 +259,16 @@ TEST(CliCampaign, BadArgumentsAreRefusedBeforeAnyFlight) {
   const fs::path dir = scratch();
   const fs::path out = dir / "campaign";
   for (const auto& bad : std::vector<std::vector<std::string>>{
-           {"--seeds", "5-1"}, {"--seeds", "x"}, {"--methods", "semantic,greedy"}, {"-j", "0"}}) {
+           {"--seeds", "5-1"},
+           {"--seeds", "x"},
+           {"--seeds", "1-2x"},
+           {"--seeds", "1,1"},
+           {"--seeds", "3,1-5"},
+           {"--methods", "semantic,greedy"},
+           {"--methods", "classic,classic"},
+           {"--methods", ""},
+           {"--scenes", "data/scenes/aws_small_house", "data/scenes/aws_small_house/"},
+           {"-j", "0"}}) {
     std::vector<std::string> args = {"campaign", "-o", out.string()};
     args.insert(args.end(), bad.begin(), bad.end());
     const CliRun r = semexp(args, dir);
