@@ -1,6 +1,8 @@
 // semexp import tum: a TUM RGB-D sequence becomes a log (inputs, integrations, map deltas).
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <charconv>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -10,6 +12,7 @@
 #include "common/read_file.hpp"
 #include "pipeline/config_yaml.hpp"
 #include "recorder/tum_import.hpp"
+#include "sim/scene.hpp"
 
 namespace semexp::cli {
 namespace {
@@ -66,16 +69,26 @@ int run_import(const ImportArgs& a) {
       const nlohmann::json& j = *parsed;
       if (!j.is_object()) throw std::runtime_error("expected an object of id: class");
       for (const auto& [k, v] : j.items()) {
-        size_t used = 0;
-        const unsigned long id = std::stoul(k, &used);
-        if (used != k.size() || id == 0 || id > 65535 || !v.is_string())
+        uint32_t id = 0;
+        const auto r = std::from_chars(k.data(), k.data() + k.size(), id);
+        if (r.ec != std::errc() || r.ptr != k.data() + k.size() || id == 0 || id > 65535 ||
+            !v.is_string())
           throw std::runtime_error("entry '" + k + "': expected an id in 1..65535 and a class");
-        o.mask_classes[uint32_t(id)] = v.get<std::string>();
+        const auto& known = sim::known_classes();
+        if (std::find(known.begin(), known.end(), v.get<std::string>()) == known.end())
+          throw std::runtime_error("entry '" + k + "': unknown class '" + v.get<std::string>() +
+                                   "'");
+        o.mask_classes[id] = v.get<std::string>();
       }
     } catch (const std::exception& e) {
       std::cerr << "semexp import: " << a.mask_classes << ": " << e.what() << "\n";
       return kExitBadInput;
     }
+  }
+  if (!a.masks.empty() && a.mask_classes.empty()) {
+    std::cerr << "semexp import: --masks " << a.masks
+              << ": needs --mask-classes to say which class each id is\n";
+    return kExitBadInput;
   }
   if (!output_is_not_input("import", a.output, {a.pipeline_config, a.mask_classes}) ||
       !new_log_may_be_written("import", a.output, a.force)) {

@@ -47,8 +47,14 @@ int run_replay(const ReplayArgs& a) {
     std::cerr << "semexp replay: " << r.status().message() << "\n";
     return kExitBadInput;
   }
-  const double span = double(r->last_ns - r->first_ns) / 1e9;
   warn_if_read_in_part("replay", r->log_warnings);
+  if (r->calls == 0) {
+    // Nothing was re-executed, so nothing was verified: not a success.
+    std::cerr << "semexp replay: " << a.file << ": the log holds no pipeline calls"
+              << (a.verify ? "; nothing to verify" : "") << "\n";
+    return kExitBadInput;
+  }
+  const double span = double(r->last_ns - r->first_ns) / 1e9;
   if (a.json) {
     nlohmann::json j{{"file", a.file},
                      {"calls", r->calls},

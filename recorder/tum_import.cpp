@@ -60,9 +60,11 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
   result.dropped_without_pose = seq->dropped_without_pose;
   const double t0 = seq->frames.front().timestamp;
   const Eigen::Isometry3f T_CB = sim::default_T_BC().inverse();
+  uint64_t prev_t_ns = 0;
   for (size_t k = 0; k < seq->frames.size(); ++k) {
     const TumFrame& tf = seq->frames[k];
-    auto depth = read_png(tf.depth_path, cv::IMREAD_ANYDEPTH, "depth");
+    // Unchanged: IMREAD_ANYDEPTH would turn a 16-bit colour PNG into grey without a word.
+    auto depth = read_png(tf.depth_path, cv::IMREAD_UNCHANGED, "depth");
     if (!depth) return listed_at(depth.status(), tf.depth_entry);
     if (depth->type() != CV_16UC1) {
       return listed_at(error(ErrorCode::kBadInput,
@@ -104,13 +106,15 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
     }
     std::vector<uint32_t> ids;
     if (!tf.mask_path.empty()) {
-      auto mask = read_png(tf.mask_path, cv::IMREAD_ANYDEPTH, "instance mask");
+      auto mask = read_png(tf.mask_path, cv::IMREAD_UNCHANGED, "instance mask");
       if (!mask) return mask.status();
       if (mask->cols != cam.width || mask->rows != cam.height ||
           (mask->type() != CV_16UC1 && mask->type() != CV_8UC1)) {
-        return error(ErrorCode::kBadInput, tf.mask_path +
-                                               ": an instance mask must be 8- or 16-bit single "
-                                               "channel of the depth image's size");
+        return listed_at(
+            error(ErrorCode::kBadInput,
+                  tf.mask_path + ": an instance mask must be 8- or 16-bit single channel of "
+                                 "the depth image's size"),
+            tf.depth_entry);
       }
       cv::Mat ids16;
       mask->convertTo(ids16, CV_16UC1);
@@ -131,9 +135,18 @@ Result<TumImportResult> import_tum(const std::string& dir, const std::string& ou
       result.detections += per_id.size();
     }
     const uint64_t t_ns = uint64_t(std::llround((tf.timestamp - t0) * 1e9));
+    if (k > 0 && t_ns <= prev_t_ns) {
+      return listed_at(
+          error(ErrorCode::kBadInput, tf.depth_path + ": within a nanosecond of the frame before"),
+          tf.depth_entry);
+    }
+    prev_t_ns = t_ns;
     const Eigen::Isometry3f T_WB = in.frame.T_WC * T_CB;
     auto out = rec.add_frame(t_ns, std::move(in), T_WB, ids);
-    if (!out) return Status(out.status().code(), tf.depth_path + ": " + out.status().message());
+    if (!out) {
+      return listed_at(Status(out.status().code(), tf.depth_path + ": " + out.status().message()),
+                       tf.depth_entry);
+    }
     ++result.frames;
   }
   if (Status s = rec.close(); !s) return s;

@@ -67,7 +67,9 @@ struct Stamped {
   std::string entry;  // "FILE:LINE" of the list entry
 };
 
-Result<std::vector<Stamped>> read_list(const fs::path& path) {
+// `strict`: each timestamp later than the one before (depth frames: each is one pipeline call,
+// and two calls at one log time could not be told apart in the log).
+Result<std::vector<Stamped>> read_list(const fs::path& path, bool strict) {
   auto lines = read_table(path, 2);
   if (!lines) return lines.status();
   std::vector<Stamped> out;
@@ -77,6 +79,15 @@ Result<std::vector<Stamped>> read_list(const fs::path& path) {
     if (!out.empty() && *t < out.back().t) {
       return error(ErrorCode::kBadInput,
                    path.string() + ":" + std::to_string(l.number) + ": timestamps go backwards");
+    }
+    if (strict && !out.empty() && *t == out.back().t) {
+      return error(ErrorCode::kBadInput, path.string() + ":" + std::to_string(l.number) +
+                                             ": the same timestamp as " + out.back().entry);
+    }
+    // Log times are nanoseconds since the first frame in 63 bits: about 292 years.
+    if (!out.empty() && *t - out.front().t > 1e9) {
+      return error(ErrorCode::kBadInput, path.string() + ":" + std::to_string(l.number) +
+                                             ": more than 1e9 s after the first timestamp");
     }
     out.push_back({*t, l.fields[1], path.string() + ":" + std::to_string(l.number)});
   }
@@ -110,11 +121,11 @@ Result<TumSequence> read_tum_sequence(const std::string& dir, const TumOptions& 
   const fs::path root(dir);
   if (!fs::is_directory(root)) return error(ErrorCode::kNotFound, dir + ": not a folder");
 
-  auto depth = read_list(root / "depth.txt");
+  auto depth = read_list(root / "depth.txt", true);
   if (!depth) return depth.status();
   std::vector<Stamped> rgb;
   if (fs::exists(root / "rgb.txt")) {
-    auto r = read_list(root / "rgb.txt");
+    auto r = read_list(root / "rgb.txt", false);
     if (!r) return r.status();
     rgb = std::move(*r);
   }
@@ -128,6 +139,10 @@ Result<TumSequence> read_tum_sequence(const std::string& dir, const TumOptions& 
       auto x = parse_number(l.fields[size_t(i)], gt_path, l.number);
       if (!x) return x.status();
       v[i] = *x;
+    }
+    if (std::abs(v[1]) > 1e5 || std::abs(v[2]) > 1e5 || std::abs(v[3]) > 1e5) {
+      return error(ErrorCode::kBadInput, gt_path.string() + ":" + std::to_string(l.number) +
+                                             ": a position beyond 100 km");
     }
     Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     const double norm = q.norm();

@@ -177,6 +177,20 @@ TEST(CliMetrics, BadInputNamesItAndExitsTwo) {
 
   r = semexp({"metrics", log.string(), "--every", "-1"}, dir);
   EXPECT_NE(r.code, 0);
+
+  // A log cut before its first pipeline call, recovered: replay has nothing to verify, and
+  // says so instead of "verified".
+  const fs::path cut = dir / "cut.mcap", rec = dir / "rec.mcap";
+  {
+    const std::string bytes = slurp(log);
+    std::ofstream(cut, std::ios::binary) << bytes.substr(0, 10000);
+  }
+  r = semexp({"recover", cut.string(), "-o", rec.string()}, dir);
+  EXPECT_EQ(r.code, 3) << r.err;
+  r = semexp({"replay", "--verify", rec.string()}, dir);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.err.find("no pipeline calls; nothing to verify"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("verified"), std::string::npos) << r.out;
 }
 
 TEST(CliCampaign, RunsEveryFlightRecordsFailuresResumesAndReports) {

@@ -85,6 +85,25 @@ TEST(TumSequence, NamesTheFileAndLineOfBadInput) {
   ASSERT_FALSE(seq.is_ok());
   EXPECT_NE(seq.status().message().find("quaternion norm"), std::string::npos);
 
+  // A position no float can place, two depth frames at one time, a span of centuries.
+  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 1e300 0 0 0 0 0 1\n");
+  seq = read_tum_sequence(dir.path().string(), TumOptions{});
+  ASSERT_FALSE(seq.is_ok());
+  EXPECT_NE(seq.status().message().find("groundtruth.txt:2: a position beyond 100 km"),
+            std::string::npos)
+      << seq.status().message();
+  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n");
+  dir.write("depth.txt", "# stamp file\n0.5 depth/a.png\n0.5 depth/b.png\n");
+  seq = read_tum_sequence(dir.path().string(), TumOptions{});
+  ASSERT_FALSE(seq.is_ok());
+  EXPECT_NE(seq.status().message().find("depth.txt:3: the same timestamp as "), std::string::npos)
+      << seq.status().message();
+  dir.write("depth.txt", "0.5 depth/a.png\n1e10 depth/b.png\n");
+  seq = read_tum_sequence(dir.path().string(), TumOptions{});
+  ASSERT_FALSE(seq.is_ok());
+  EXPECT_NE(seq.status().message().find("depth.txt:2: more than 1e9 s"), std::string::npos)
+      << seq.status().message();
+
   seq = read_tum_sequence((dir.path() / "missing").string(), TumOptions{});
   ASSERT_FALSE(seq.is_ok());
   EXPECT_EQ(seq.status().code(), ErrorCode::kNotFound);
