@@ -21,13 +21,13 @@ int run_export(const ExportArgs& a) {
   viewer_export::ExportOptions eo;
   auto formats = viewer_export::parse_formats(a.format);
   if (!formats) {
-    std::cerr << "semexp export: --format: " << formats.status().message() << "\n";
+    std::cerr << "semexp export: " << formats.status().message() << "\n";
     return kExitBadInput;
   }
   eo.formats = *formats;
   auto layers = viewer_export::parse_layers(a.what);
   if (!layers) {
-    std::cerr << "semexp export: --what: " << layers.status().message() << "\n";
+    std::cerr << "semexp export: " << layers.status().message() << "\n";
     return kExitBadInput;
   }
   eo.layers = *layers;
@@ -35,6 +35,10 @@ int run_export(const ExportArgs& a) {
   viewer_export::LogExportOptions lo;
   lo.at_s = a.at;
   lo.gt_scene = a.gt;
+  for (const std::string& item : {std::string("gt"), std::string("ground_truth")}) {
+    std::stringstream ss(a.what);
+    for (std::string w; std::getline(ss, w, ',');) lo.gt_required |= w == item;
+  }
   auto input = viewer_export::export_input_from_log(a.file, lo, eo);
   if (!input) {
     std::cerr << "semexp export: " << input.status().message() << "\n";
@@ -59,7 +63,9 @@ const VerbRegistrar kExport{Verb{
       sub.add_option("--at", a->at, "Log time(s) to export, seconds (default: the end)");
       sub.add_option("--what", a->what,
                      "Layers: background,objects,path,candidates,gt,octomap or all");
-      sub.add_option("--format", a->format, "Mesh formats: glb, ply, ply_ascii, obj (comma list)");
+      sub.add_option("--format", a->format,
+                     "Mesh formats (comma list): glb, ply (both binary and ASCII), ply_binary, "
+                     "ply_ascii, obj");
       sub.add_option("--gt", a->gt, "Ground-truth scene (default: the one the log names)");
       sub.add_flag("--colour-by-distance", a->by_distance,
                    "Colour meshes by minimum observed distance instead of recorded colour");

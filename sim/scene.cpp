@@ -140,10 +140,16 @@ const std::vector<std::pair<std::string, std::string>>& default_name_patterns() 
 
 Result<std::pair<std::string, std::string>> parse_name_pattern(const std::string& text) {
   const size_t eq = text.find('=');
-  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size()) {
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size() ||
+      text.find('=', eq + 1) != std::string::npos) {
     return Status(ErrorCode::kInvalidArgument, "want PATTERN=CLASS, got '" + text + "'");
   }
-  return std::pair<std::string, std::string>(text.substr(0, eq), text.substr(eq + 1));
+  const std::string cls = text.substr(eq + 1);
+  const auto& known = known_classes();
+  if (std::find(known.begin(), known.end(), cls) == known.end()) {
+    return Status(ErrorCode::kInvalidArgument, "'" + text + "': unknown class '" + cls + "'");
+  }
+  return std::pair<std::string, std::string>(text.substr(0, eq), cls);
 }
 
 std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene) {

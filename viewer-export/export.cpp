@@ -321,8 +321,11 @@ Result<std::vector<MeshFormat>> parse_formats(const std::string& comma_separated
     } else if (item == "obj") {
       add(MeshFormat::kObj);
     } else {
-      return error(ErrorCode::kInvalidArgument, "--format: unknown format '" + sanitize_name(item) +
-                                                    "' (glb, ply, ply_binary, ply_ascii, obj)");
+      return error(ErrorCode::kInvalidArgument,
+                   "--format: " +
+                       (item.empty() ? std::string("an empty item")
+                                     : "unknown format '" + sanitize_name(item) + "'") +
+                       " (glb, ply, ply_binary, ply_ascii, obj)");
     }
   }
   return out;
@@ -375,8 +378,10 @@ Result<std::vector<Layer>> parse_layers(const std::string& comma_separated) {
     }
     if (!found) {
       return error(ErrorCode::kInvalidArgument,
-                   "--what: unknown layer '" + sanitize_name(item) +
-                       "' (background, objects, path, candidates, gt, octomap, all)");
+                   "--what: " +
+                       (item.empty() ? std::string("an empty item")
+                                     : "unknown layer '" + sanitize_name(item) + "'") +
+                       " (background, objects, path, candidates, gt, octomap, all)");
     }
   }
   return out;

@@ -34,9 +34,17 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
                                           const ExportOptions& eo) {
   auto reader = log::LogReader::open(log_path);
   if (!reader) return reader.status();
+  // Each time is a whole replay snapshot (every mesh of the map): a bounded number of them.
+  constexpr size_t kMaxTimes = 100;
+  if (options.at_s.size() > kMaxTimes) {
+    return error(ErrorCode::kInvalidArgument, "--at: " + std::to_string(options.at_s.size()) +
+                                                  " times; at most " + std::to_string(kMaxTimes));
+  }
   for (double t : options.at_s) {
-    if (!(t >= 0.0) || !std::isfinite(t)) {
-      return error(ErrorCode::kInvalidArgument, "--at: times must be finite and >= 0 seconds");
+    if (!(t >= 0.0 && t <= 1e9)) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "--at %g: times are seconds of log time in 0..1e9", t);
+      return error(ErrorCode::kInvalidArgument, buf);
     }
   }
 
@@ -86,6 +94,15 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
   for (double t : options.at_s) times_ns.push_back(uint64_t(std::llround(t * 1e9)));
   std::sort(times_ns.begin(), times_ns.end());
   times_ns.erase(std::unique(times_ns.begin(), times_ns.end()), times_ns.end());
+  // Snapshots are named by the millisecond.
+  for (size_t i = 1; i < times_ns.size(); ++i) {
+    if (times_ns[i] - times_ns[i - 1] < 1'000'000) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "--at %.9g and %.9g: less than 1 ms apart",
+                    double(times_ns[i - 1]) / 1e9, double(times_ns[i]) / 1e9);
+      return error(ErrorCode::kInvalidArgument, buf);
+    }
+  }
   // A time after the log's end would export the end state under that time's name.
   const auto& stats = reader->mcap().statistics();
   const uint64_t log_end_ns =
@@ -101,6 +118,32 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
 
   ExportInput input;
   input.title = "semexp: " + log_path;
+  // The ground truth first: a wrong scene is refused before the replay.
+  if (wants(eo, Layer::kGroundTruth)) {
+    const std::string scene_path =
+        options.gt_scene.empty() ? reader->run_info().scene_name() : options.gt_scene;
+    if (scene_path.empty() && options.gt_required) {
+      return error(ErrorCode::kInvalidArgument,
+                   log_path + ": the log names no ground-truth scene; give one with --gt");
+    }
+    if (!scene_path.empty()) {
+      auto scene = sim::load_scene(scene_path);
+      if (!scene) return scene.status();
+      const std::string& logged = reader->run_info().scene_sha256();
+      if (!logged.empty() && scene->checksum() != logged) {
+        return error(ErrorCode::kBadInput, scene_path + ": checksum " + scene->checksum() +
+                                               " differs from the log's " + logged + " (" +
+                                               log_path + " was recorded on another scene)");
+      }
+      GroundTruthMesh gt;
+      gt.name = "scene";
+      gt.mesh.vertices = scene->vertices();
+      gt.mesh.faces = scene->faces();
+      for (const auto& c : scene->vertex_colors()) gt.mesh.colors.push_back({c[0], c[1], c[2]});
+      if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
+      input.ground_truth.push_back(std::move(gt));
+    }
+  }
   auto snapshot = [&](const pipeline::Pipeline& p, uint64_t t_ns) {
     ExportSnapshot s;
     s.time_s = double(t_ns) / 1e9;
@@ -147,23 +190,11 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
     if (times_ns.empty()) snapshot(p, last_ns);
   });
   if (!r) return r.status();
+  if (r->calls == 0) {
+    return error(ErrorCode::kBadInput, log_path + ": the log holds no pipeline calls");
+  }
   input.log_warnings = std::move(r->log_warnings);
 
-  if (wants(eo, Layer::kGroundTruth)) {
-    const std::string scene_path =
-        options.gt_scene.empty() ? reader->run_info().scene_name() : options.gt_scene;
-    if (!scene_path.empty()) {
-      auto scene = sim::load_scene(scene_path);
-      if (!scene) return scene.status();
-      GroundTruthMesh gt;
-      gt.name = "scene";
-      gt.mesh.vertices = scene->vertices();
-      gt.mesh.faces = scene->faces();
-      for (const auto& c : scene->vertex_colors()) gt.mesh.colors.push_back({c[0], c[1], c[2]});
-      if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
-      input.ground_truth.push_back(std::move(gt));
-    }
-  }
   return input;
 }
 

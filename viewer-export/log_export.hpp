@@ -13,8 +13,13 @@
 namespace semexp::viewer_export {
 
 struct LogExportOptions {
-  std::vector<double> at_s;  // log times (seconds); empty = the end of the log
-  std::string gt_scene;      // empty: the scene the log names (skipped if it cannot be loaded)
+  std::vector<double> at_s;  // log times (seconds), at most 100, 1 ms apart; empty = the end
+  // Empty: the scene the log names. A scene whose checksum differs from the one the log
+  // recorded is an error (the log was recorded on another scene).
+  std::string gt_scene;
+  // The ground truth was asked for by name: a log naming no scene is then an error (else the
+  // layer is skipped).
+  bool gt_required = false;
 };
 
 // Builds the export input of a log. Errors name the log.

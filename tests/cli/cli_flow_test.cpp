@@ -104,6 +104,20 @@ TEST(CliExport, GlbIsYUpAndReadsBackUpright) {
       EXPECT_NEAR(a[end][k].get<double>(), b[end][k].get<double>(), 1e-5) << end << k;
     }
   }
+  // Bad requests are named before any replay: the values given, another scene, empty items.
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"--at", "1e300"}, "--at 1e+300: times are seconds of log time in 0..1e9"},
+      {{"--at", "1.0001", "1.0002"}, "--at 1.0001 and 1.0002: less than 1 ms apart"},
+      {{"--format", "glb,,ply"}, "--format: an empty item"},
+      {{"--what", "gt", "--gt", std::string(SEMEXP_SOURCE_DIR) + "/tests/data/sim/tiny_scene.ply"},
+       "was recorded on another scene"}};
+  for (const auto& [extra, what] : bad) {
+    std::vector<std::string> args = {"export", log.string(), "-o", (dir / "bad").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    r = semexp(args, dir);
+    EXPECT_EQ(r.code, 2) << what;
+    EXPECT_NE(r.err.find(what), std::string::npos) << r.err;
+  }
 }
 
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
