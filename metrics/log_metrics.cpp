@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "log/log_reader.hpp"
 #include "pipeline/mapping/background_mesh.hpp"
@@ -11,28 +13,25 @@
 
 namespace semexp::metrics {
 
-GroundTruth ground_truth_from_scene(const sim::Scene& scene) {
+GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::AlignedBox3f& region) {
   GroundTruth gt;
-  gt.mesh.vertices = scene.vertices();
-  gt.mesh.faces = scene.faces();
-  gt.mesh.colors.reserve(scene.vertex_colors().size());
-  for (const auto& c : scene.vertex_colors()) gt.mesh.colors.push_back({c[0], c[1], c[2]});
-  if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
-  gt.face_instance = scene.face_instance();
+  const bool crop = !region.isEmpty() && !region.contains(scene.bounds());
+  const auto& V = scene.vertices();
+  const auto& F = scene.faces();
   // Area-weighted centroids of each instance's faces (what a reconstruction's surface centroid
-  // approximates).
+  // approximates), over the whole scene.
   std::map<uint32_t, std::pair<Eigen::Vector3d, double>> acc;
-  for (size_t f = 0; f < gt.mesh.faces.size(); ++f) {
-    const auto& t = gt.mesh.faces[f];
-    const Eigen::Vector3d a = gt.mesh.vertices[t[0]].cast<double>();
-    const Eigen::Vector3d b = gt.mesh.vertices[t[1]].cast<double>();
-    const Eigen::Vector3d c = gt.mesh.vertices[t[2]].cast<double>();
+  for (size_t f = 0; f < F.size(); ++f) {
+    const Eigen::Vector3d a = V[F[f][0]].cast<double>();
+    const Eigen::Vector3d b = V[F[f][1]].cast<double>();
+    const Eigen::Vector3d c = V[F[f][2]].cast<double>();
     const double area = 0.5 * (b - a).cross(c - a).norm();
-    auto& [sum, w] = acc[gt.face_instance[f]];
+    auto& [sum, w] = acc[scene.face_instance()[f]];
     if (w == 0.0) sum.setZero();
     sum += area * (a + b + c) / 3.0;
     w += area;
   }
+  std::set<uint32_t> dropped;  // instances outside the region, with all their faces
   for (const auto& inst : scene.instances()) {
     GtInstance g;
     g.id = inst.id;
@@ -43,10 +42,30 @@ GroundTruth ground_truth_from_scene(const sim::Scene& scene) {
     g.centroid_W = (it != acc.end() && it->second.second > 0)
                        ? Eigen::Vector3f((it->second.first / it->second.second).cast<float>())
                        : Eigen::Vector3f(inst.aabb.center());
+    if (crop && !region.contains(g.centroid_W)) {
+      dropped.insert(inst.id);
+      continue;
+    }
     gt.instances.push_back(std::move(g));
   }
-  gt.bounds.min_W = scene.bounds().min();
-  gt.bounds.max_W = scene.bounds().max();
+  gt.mesh.vertices = V;
+  gt.mesh.colors.reserve(scene.vertex_colors().size());
+  for (const auto& c : scene.vertex_colors()) gt.mesh.colors.push_back({c[0], c[1], c[2]});
+  if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
+  gt.mesh.faces.reserve(F.size());
+  gt.face_instance.reserve(F.size());
+  for (size_t f = 0; f < F.size(); ++f) {
+    const uint32_t id = scene.face_instance()[f];
+    if (crop && (dropped.count(id) || !region.contains(Eigen::Vector3f(
+                                          (V[F[f][0]] + V[F[f][1]] + V[F[f][2]]) / 3.0f)))) {
+      continue;
+    }
+    gt.mesh.faces.push_back(F[f]);
+    gt.face_instance.push_back(id);
+  }
+  const Eigen::AlignedBox3f box = crop ? region.intersection(scene.bounds()) : scene.bounds();
+  gt.bounds.min_W = box.min();
+  gt.bounds.max_W = box.max();
   return gt;
 }
 
@@ -133,7 +152,8 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   ec.d_bg_m = pconfig->planner.d_bg;
   ec.d_obj_m = pconfig->planner.d_obj;
   ec.threads = 1;  // deterministic and fair on a shared machine
-  auto evaluator = Evaluator::create(ground_truth_from_scene(*scene), ec);
+  auto evaluator =
+      Evaluator::create(ground_truth_from_scene(*scene, pconfig->background.bounds), ec);
   if (!evaluator) return evaluator.status();
   const Eigen::AlignedBox3f bounds =
       pconfig->background.bounds.isEmpty() ? scene->bounds() : pconfig->background.bounds;

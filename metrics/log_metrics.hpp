@@ -14,8 +14,11 @@
 namespace semexp::metrics {
 
 // The scene as ground truth: faces with their instance, instances with their class, the
-// area-weighted centroid of each instance's faces, and the scene's bounds.
-GroundTruth ground_truth_from_scene(const sim::Scene& scene);
+// area-weighted centroid of each instance's faces, and the scene's bounds. A `region` (the
+// flight's bounds) that does not hold the whole scene crops it: only faces and instances whose
+// centroid lies inside are ground truth, and explored-volume shares are of the region.
+GroundTruth ground_truth_from_scene(const sim::Scene& scene,
+                                    const Eigen::AlignedBox3f& region = Eigen::AlignedBox3f());
 
 struct LogMetricsOptions {
   std::string gt_scene;   // empty: the scene the log names
