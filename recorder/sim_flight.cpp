@@ -1,5 +1,6 @@
 #include "recorder/sim_flight.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -85,6 +86,17 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
             std::to_string(rc.start_position.y()) + ", " + std::to_string(rc.start_position.z()) +
             ") is in collision: " + std::to_string(clearance) +
             " m from the scene, the MAV radius is " + std::to_string(rc.mav.radius) + " m");
+  }
+  if (const auto inside = sim::enclosing_instance(*scene, rc.start_position)) {
+    const auto& insts = scene->instances();
+    const auto it = std::find_if(insts.begin(), insts.end(),
+                                 [&](const sim::Instance& i) { return i.id == *inside; });
+    return error(ErrorCode::kInvalidArgument,
+                 "start_position (" + std::to_string(rc.start_position.x()) + ", " +
+                     std::to_string(rc.start_position.y()) + ", " +
+                     std::to_string(rc.start_position.z()) + ") is in collision: inside " +
+                     (it != insts.end() ? "'" + it->name + "' (" + it->class_name + ")"
+                                        : "instance " + std::to_string(*inside)));
   }
   pipeline::PipelineConfig pc = rc.resolved_pipeline();
   // A simulated run explores the scene's volume (the house has no ceiling: its top is the

@@ -152,6 +152,49 @@ Result<std::pair<std::string, std::string>> parse_name_pattern(const std::string
   return std::pair<std::string, std::string>(text.substr(0, eq), cls);
 }
 
+std::optional<uint32_t> enclosing_instance(const Scene& scene, const Eigen::Vector3f& p) {
+  const double scene_volume = double(scene.bounds().volume());
+  std::map<uint32_t, std::array<uint32_t, 6>> crossings;  // per candidate, per axis ray
+  for (const auto& inst : scene.instances()) {
+    if (inst.aabb.contains(p) && double(inst.aabb.volume()) <= 0.5 * scene_volume) {
+      crossings[inst.id] = {};
+    }
+  }
+  if (crossings.empty()) return std::nullopt;
+  // Six rays in directions no axis-aligned model lines up with (a ray through an edge could
+  // count for both triangles or neither), crossed with each candidate's faces (Moller-Trumbore,
+  // in double precision).
+  static const std::array<Eigen::Vector3d, 6> kDirs = {
+      Eigen::Vector3d(0.8517, 0.3721, 0.3691),   Eigen::Vector3d(-0.3113, 0.9017, 0.2999),
+      Eigen::Vector3d(0.2711, -0.3217, 0.9071),  Eigen::Vector3d(-0.8389, -0.4013, -0.3677),
+      Eigen::Vector3d(0.3307, -0.8807, -0.3391), Eigen::Vector3d(-0.2903, 0.3503, -0.8903)};
+  const auto& V = scene.vertices();
+  const Eigen::Vector3d o = p.cast<double>();
+  for (size_t f = 0; f < scene.faces().size(); ++f) {
+    const auto it = crossings.find(scene.face_instance()[f]);
+    if (it == crossings.end()) continue;
+    const Eigen::Vector3d a = V[scene.faces()[f][0]].cast<double>();
+    const Eigen::Vector3d e1 = V[scene.faces()[f][1]].cast<double>() - a;
+    const Eigen::Vector3d e2 = V[scene.faces()[f][2]].cast<double>() - a;
+    const Eigen::Vector3d t = o - a;
+    for (size_t k = 0; k < kDirs.size(); ++k) {
+      const Eigen::Vector3d pv = kDirs[k].cross(e2);
+      const double det = e1.dot(pv);
+      if (std::abs(det) < 1e-18) continue;  // parallel to the triangle
+      const double u = t.dot(pv) / det;
+      if (u < 0.0 || u > 1.0) continue;
+      const Eigen::Vector3d q = t.cross(e1);
+      const double v = kDirs[k].dot(q) / det;
+      if (v < 0.0 || u + v > 1.0) continue;
+      if (e2.dot(q) / det > 0.0) ++it->second[k];
+    }
+  }
+  for (const auto& [id, n] : crossings) {
+    if (std::all_of(n.begin(), n.end(), [](uint32_t k) { return k % 2 == 1; })) return id;
+  }
+  return std::nullopt;
+}
+
 std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene) {
   std::map<std::string, uint32_t> counts;
   for (const auto& i : scene.instances()) ++counts[i.class_name];

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -118,5 +119,11 @@ Result<std::pair<std::string, std::string>> parse_name_pattern(const std::string
 
 // Instances per class, sorted by class name.
 std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& scene);
+
+// The instance whose closed surface encloses p, if any: each of six rays from p
+// crosses that instance's faces an odd number of times (an open surface, such as a chair,
+// lets one ray out and encloses nothing). Instances whose box holds more than half the
+// scene's (room shells, around any point inside them) are not considered.
+std::optional<uint32_t> enclosing_instance(const Scene& scene, const Eigen::Vector3f& p);
 
 }  // namespace semexp::sim

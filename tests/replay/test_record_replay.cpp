@@ -366,6 +366,16 @@ TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
   EXPECT_NE(o.status().message().find("outside the region"), std::string::npos)
       << o.status().message();
   EXPECT_FALSE(fs::exists(dir / "outside.mcap"));
+  // A start inside a closed solid, 0.4 m from its faces, once flew a whole run from within it.
+  auto inside = short_run(1.0);
+  inside.scene = "tests/data/sim/tiny_scene.ply";
+  inside.start_position = {0.0f, -0.9f, 0.375f};  // the table's centre
+  inside.mav.radius = 0.1f;
+  auto in = record(inside, dir / "inside.mcap");
+  ASSERT_FALSE(in.is_ok());
+  EXPECT_NE(in.status().message().find("is in collision: inside"), std::string::npos)
+      << in.status().message();
+  EXPECT_FALSE(fs::exists(dir / "inside.mcap"));
   fs::remove_all(dir);
 }
 

@@ -126,6 +126,22 @@ TEST(Scene, ParseNamePattern) {
   EXPECT_FALSE(parse_name_pattern("book").is_ok());
   EXPECT_FALSE(parse_name_pattern("=cabinet").is_ok());
   EXPECT_FALSE(parse_name_pattern("book=").is_ok());
+  EXPECT_FALSE(parse_name_pattern("book=spaceship").is_ok());  // not a known class
+  EXPECT_FALSE(parse_name_pattern("a=b=c").is_ok());
+}
+
+TEST(Scene, EnclosingInstanceIsFoundInsideClosedSolidsOnly) {
+  auto s = load_scene(testing::source_path("tests/data/sim/tiny_scene.ply"));
+  ASSERT_TRUE(s.is_ok()) << s.status().message();
+  // The chair box 1 spans (0.5, 0.5, 0) .. (0.9, 0.9, 0.9), the table 3 (-0.5, -1.2, 0) ..
+  // (0.5, -0.6, 0.75); their centres lie on the diagonals of their faces.
+  EXPECT_EQ(enclosing_instance(*s, {0.7f, 0.7f, 0.45f}), std::optional<uint32_t>(1));
+  EXPECT_EQ(enclosing_instance(*s, {0.0f, -0.9f, 0.3f}), std::optional<uint32_t>(3));
+  EXPECT_EQ(enclosing_instance(*s, {0.7f, 0.7f, 1.2f}), std::nullopt);  // above the chair
+  EXPECT_EQ(enclosing_instance(*s, {0.0f, 0.0f, 0.5f}), std::nullopt);
+  auto house = load_scene(testing::source_path("data/scenes/aws_small_house"));
+  ASSERT_TRUE(house.is_ok());
+  EXPECT_EQ(enclosing_instance(*house, {0.4f, -2.0f, 1.2f}), std::nullopt);  // the default start
 }
 
 }  // namespace
