@@ -159,8 +159,8 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
         e["instance_id"].get<int64_t>() < 0 || e["instance_id"].get<int64_t>() >= kNoInstance) {
       return jfail(where + ": missing or bad 'instance_id'");
     }
-    if (!e.contains("name") || !e["name"].is_string()) {
-      return jfail(where + ": missing or bad 'name'");
+    if (!e.contains("name") || !e["name"].is_string() || e["name"].get<std::string>().empty()) {
+      return jfail(where + ": missing, empty or bad 'name'");
     }
     if (!e.contains("category") || !e["category"].is_string()) {
       return jfail(where + ": missing or bad 'category'");
@@ -181,7 +181,8 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
       for (size_t r = 0; ok && r < 4; ++r) {
         ok = t[r].is_array() && t[r].size() == 4;
         for (size_t c = 0; ok && c < 4; ++c) {
-          ok = t[r][c].is_number() && std::isfinite(t[r][c].get<double>());
+          // Finite as a float, not only as a double (1e300 became infinity).
+          ok = t[r][c].is_number() && std::isfinite(t[r][c].get<float>());
           if (ok) inst.T_W_model(long(r), long(c)) = t[r][c].get<float>();
         }
       }
@@ -191,7 +192,12 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
   }
 
   std::set<uint32_t> ids;
-  for (const auto& i : d.instances) ids.insert(i.id);
+  for (size_t k = 0; k < d.instances.size(); ++k) {
+    if (!ids.insert(d.instances[k].id).second) {
+      return jfail("instances[" + std::to_string(k) + "]: instance_id " +
+                   std::to_string(d.instances[k].id) + " is given twice");
+    }
+  }
   d.face_instance.resize(mesh->faces.size());
   for (size_t f = 0; f < mesh->faces.size(); ++f) {
     const double v = iid->values[mesh->face_rows[f]];

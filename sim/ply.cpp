@@ -91,11 +91,15 @@ Result<Header> read_header(const std::string& bytes, const std::string& label) {
                               tok[1] != "binary_big_endian")) {
         return fail(where + ": unsupported format '" + line + "'");
       }
+      if (tok[2] != "1.0") return fail(where + ": unsupported PLY version '" + tok[2] + "'");
       h.file.format = tok[1];
     } else if (tok[0] == "element") {
       if (tok.size() != 3) return fail(where + ": malformed element line");
       PlyElement e;
       e.name = tok[1];
+      for (const auto& other : h.file.elements) {
+        if (other.name == e.name) return fail(where + ": element '" + e.name + "' again");
+      }
       const auto r = std::from_chars(tok[2].data(), tok[2].data() + tok[2].size(), e.count);
       if (r.ec != std::errc() || r.ptr != tok[2].data() + tok[2].size()) {
         return fail(where + ": bad element count '" + tok[2] + "'");
@@ -119,6 +123,12 @@ Result<Header> read_header(const std::string& bytes, const std::string& label) {
         if (type_size(p.type) == 0) return fail(where + ": unknown type '" + p.type + "'");
       } else {
         return fail(where + ": malformed property line");
+      }
+      for (const auto& other : h.file.elements.back().properties) {
+        if (other.name == p.name) {
+          return fail(where + ": property '" + p.name + "' again in element '" +
+                      h.file.elements.back().name + "'");
+        }
       }
       h.file.elements.back().properties.push_back(std::move(p));
     } else if (tok[0] == "end_header") {
@@ -195,9 +205,9 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
     auto not_integral = [&](uint64_t row, const PlyProperty& p, double v) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.17g", v);
-      return Status(ErrorCode::kBadInput, label + ": element '" + e.name + "' row " +
-                                              std::to_string(row) + ": list '" + p.name +
-                                              "' item " + buf + " is not a whole number below 2^63");
+      return Status(ErrorCode::kBadInput,
+                    label + ": element '" + e.name + "' row " + std::to_string(row) + ": list '" +
+                        p.name + "' item " + buf + " is not a whole number below 2^63");
     };
     for (uint64_t row = 0; row < e.count; ++row) {
       auto truncated = [&]() {
@@ -240,6 +250,11 @@ Result<PlyFile> parse_ply(const std::string& bytes, const std::string& label) {
           } else {
             p.values.push_back(v);
           }
+        }
+        if (t != tok.size()) {
+          return Status(ErrorCode::kBadInput,
+                        label + ": element '" + e.name + "' row " + std::to_string(row) + ": " +
+                            std::to_string(tok.size() - t) + " values more than its properties");
         }
       } else {
         for (auto& p : e.properties) {

@@ -73,6 +73,15 @@ TEST(Ply, BadInputs) {
   expect_error("ply\nformat ascii 1.0\nelement v 1\nproperty quad x\nend_header\n", "unknown type");
   expect_error("ply\nelement v 1\nproperty float x\nend_header\n0\n", "no format");
   expect_error("ply\nformat ascii 1.0\nfoo\nend_header\n", "unknown header keyword");
+  expect_error("ply\nformat ascii 2.0\nend_header\n", "unsupported PLY version '2.0'");
+  expect_error(
+      "ply\nformat ascii 1.0\nelement v 1\nproperty float x\nproperty float x\n"
+      "end_header\n1 2\n",
+      "property 'x' again in element 'v'");
+  expect_error("ply\nformat ascii 1.0\nelement v 1\nelement v 1\nend_header\n\n\n",
+               "element 'v' again");
+  expect_error("ply\nformat ascii 1.0\nelement v 1\nproperty float x\nend_header\n1 2 3\n",
+               "element 'v' row 0: 2 values more than its properties");
   expect_error("ply\nformat ascii 1.0\nelement v 2\nproperty float x\nend_header\n1\n",
                "truncated in element 'v' row 1");
   expect_error("ply\nformat ascii 1.0\nelement v 1\nproperty float x\nend_header\nabc\n",
