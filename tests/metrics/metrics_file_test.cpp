@@ -83,36 +83,32 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
   expect_error("{", "x.json: not valid JSON");
   expect_error("[]", "not a JSON object");
   expect_error(R"({"schema":"semexp.metrics/9"})", "is not semexp.metrics/1");
-  std::string s = good;
-  s.replace(s.find("\"completeness_obj\""), 18, "\"completeness_xxx\"");
-  expect_error(s, "final.completeness_obj is missing");
-  s = good;
-  s.replace(s.find("\"seed\": 3"), 9, "\"seed\": -3");
-  expect_error(s, "run.seed");
-  s = good;
-  s.replace(s.find("0.25"), 4, "\"a\" ");
-  expect_error(s, "series.objects_found[1] is not a number");
-  s = good;
-  s.replace(s.find("1.5"), 3, "-1 ");
-  expect_error(s, "series.time_s[1] is negative");
-  // Values no metric can take: a share beyond 1, a negative distance, a huge number.
-  s = good;
-  s.replace(s.find("0.25"), 4, "1.25");
-  expect_error(s, "series.objects_found[1] is a share but not in [0, 1]");
-  s = good;
-  s.replace(s.find("\"accuracy_obj_m\": 0.5"), 21, "\"accuracy_obj_m\": -0.5");
-  expect_error(s, "final.accuracy_obj_m is negative");
-  s = good;
-  s.replace(s.find("\"explored_volume_m3\": 0.5"), 25, "\"explored_volume_m3\": 1e300");
-  expect_error(s, "final.explored_volume_m3 is beyond 1e15");
-  // A configuration nested too deeply to copy or print safely.
-  s = good;
-  s.replace(s.find("\"planner\""), 0,
-            "\"deep\": " + std::string(100000, '[') + std::string(100000, ']') + ", ");
-  expect_error(s, "x.json: JSON nested deeper than 512 levels");
-  s = good;
-  s.replace(s.find("0.25"), 4, "0   ,0");
-  expect_error(s, "series objects_found has 3 values for 2 times");
+  // Each case replaces the first `from` in a good file with `to`.
+  struct Case {
+    std::string from, to, what;
+  };
+  const Case cases[] = {
+      {"\"completeness_obj\"", "\"completeness_xxx\"", "final.completeness_obj is missing"},
+      {"\"seed\": 3", "\"seed\": -3", "run.seed"},
+      {"0.25", "\"a\" ", "series.objects_found[1] is not a number"},
+      {"1.5", "-1 ", "series.time_s[1] is negative"},
+      {"0.25", "0   ,0", "series objects_found has 3 values for 2 times"},
+      // Values no metric can take: a share beyond 1, a negative distance, a huge number.
+      {"0.25", "1.25", "series.objects_found[1] is a share but not in [0, 1]"},
+      {"\"accuracy_obj_m\": 0.5", "\"accuracy_obj_m\": -0.5", "final.accuracy_obj_m is negative"},
+      {"\"explored_volume_m3\": 0.5", "\"explored_volume_m3\": 1e300",
+       "final.explored_volume_m3 is beyond 1e15"},
+      // A configuration nested too deeply to copy or print safely.
+      {"\"planner\"",
+       "\"deep\": " + std::string(100000, '[') + std::string(100000, ']') + ", \"planner\"",
+       "x.json: JSON nested deeper than 512 levels"},
+  };
+  for (const Case& c : cases) {
+    std::string s = good;
+    ASSERT_NE(s.find(c.from), std::string::npos) << c.from;
+    s.replace(s.find(c.from), c.from.size(), c.to);
+    expect_error(s, c.what);
+  }
 }
 
 TEST(MetricsFile, FilesAndDiscovery) {

@@ -68,43 +68,30 @@ TEST(TumSequence, InterpolatesBetweenPoses) {
 
 TEST(TumSequence, NamesTheFileAndLineOfBadInput) {
   TempDir dir;
-  dir.write("depth.txt", "0.5 depth/a.png\n");
-  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 0 0 nan 0 0 0 1\n");
-  auto seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("groundtruth.txt:2"), std::string::npos)
-      << seq.status().message();
-
-  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0\n");
-  seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("expected 8 columns"), std::string::npos);
-
-  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 2\n");
-  seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("quaternion norm"), std::string::npos);
-
-  // A position no float can place, two depth frames at one time, a span of centuries.
-  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 1e300 0 0 0 0 0 1\n");
-  seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("groundtruth.txt:2: a position beyond 100 km"),
-            std::string::npos)
-      << seq.status().message();
-  dir.write("groundtruth.txt", "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n");
-  dir.write("depth.txt", "# stamp file\n0.5 depth/a.png\n0.5 depth/b.png\n");
-  seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("depth.txt:3: the same timestamp as "), std::string::npos)
-      << seq.status().message();
-  dir.write("depth.txt", "0.5 depth/a.png\n1e10 depth/b.png\n");
-  seq = read_tum_sequence(dir.path().string(), TumOptions{});
-  ASSERT_FALSE(seq.is_ok());
-  EXPECT_NE(seq.status().message().find("depth.txt:2: more than 1e9 s"), std::string::npos)
-      << seq.status().message();
-
-  seq = read_tum_sequence((dir.path() / "missing").string(), TumOptions{});
+  const std::string one_depth = "0.5 depth/a.png\n",
+                    two_poses = "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n";
+  struct Case {
+    std::string depth, groundtruth, what;
+  };
+  const Case cases[] = {
+      {one_depth, "0 0 0 0 0 0 0 1\n1 0 0 nan 0 0 0 1\n", "groundtruth.txt:2"},
+      {one_depth, "0 0 0 0 0 0 0 1\n1 0 0 0 0 0 0\n", "expected 8 columns"},
+      {one_depth, "0 0 0 0 0 0 0 2\n", "quaternion norm"},
+      // A position no float can place, two depth frames at one time, a span of centuries.
+      {one_depth, "0 0 0 0 0 0 0 1\n1 1e300 0 0 0 0 0 1\n",
+       "groundtruth.txt:2: a position beyond 100 km"},
+      {"# stamp file\n0.5 depth/a.png\n0.5 depth/b.png\n", two_poses,
+       "depth.txt:3: the same timestamp as "},
+      {"0.5 depth/a.png\n1e10 depth/b.png\n", two_poses, "depth.txt:2: more than 1e9 s"},
+  };
+  for (const Case& c : cases) {
+    dir.write("depth.txt", c.depth);
+    dir.write("groundtruth.txt", c.groundtruth);
+    auto seq = read_tum_sequence(dir.path().string(), TumOptions{});
+    ASSERT_FALSE(seq.is_ok()) << c.what;
+    EXPECT_NE(seq.status().message().find(c.what), std::string::npos) << seq.status().message();
+  }
+  auto seq = read_tum_sequence((dir.path() / "missing").string(), TumOptions{});
   ASSERT_FALSE(seq.is_ok());
   EXPECT_EQ(seq.status().code(), ErrorCode::kNotFound);
 }
