@@ -57,9 +57,26 @@ class FirstDifference : public pb::util::MessageDifferencer::Reporter {
   }
   static std::string value(const pb::Message& root,
                            const std::vector<pb::util::MessageDifferencer::SpecificField>& path) {
+    // The differencer passes the messages at the innermost level compared, not always the
+    // top-level ones: the walk starts at the last path element that belongs to `root`, and each
+    // step checks that the field belongs to the message reached (a mismatch aborted the
+    // program inside protobuf's reflection).
+    if (path.empty()) return "?";
+    size_t start = path.size();
+    for (size_t j = path.size(); j-- > 0;) {
+      if (path[j].field && path[j].field->containing_type() == root.GetDescriptor()) {
+        start = j;
+        break;
+      }
+    }
+    if (start == path.size()) return "?";
     const pb::Message* m = &root;
-    for (size_t i = 0; i + 1 < path.size(); ++i) {
+    for (size_t i = start; i + 1 < path.size(); ++i) {
       const auto& f = path[i];
+      if (!f.field || f.field->containing_type() != m->GetDescriptor() ||
+          f.field->cpp_type() != pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+        return "?";
+      }
       const pb::Reflection* r = m->GetReflection();
       if (f.field->is_repeated()) {
         if (f.index < 0 || f.index >= r->FieldSize(*m, f.field)) return "?";
@@ -71,7 +88,7 @@ class FirstDifference : public pb::util::MessageDifferencer::Reporter {
     const auto& last = path.back();
     const pb::FieldDescriptor* fd = last.field;
     const pb::Reflection* r = m->GetReflection();
-    if (fd == nullptr) return "?";
+    if (fd == nullptr || fd->containing_type() != m->GetDescriptor()) return "?";
     const bool rep = fd->is_repeated();
     const int idx = last.index;
     if (rep && (idx < 0 || idx >= r->FieldSize(*m, fd))) return "?";

@@ -146,6 +146,25 @@ void copy_log(const fs::path& in, const fs::path& out,
   ASSERT_TRUE((*w)->close().is_ok());
 }
 
+// A what-if configuration that changes the plan, verified against the log: the divergence is
+// named (the report once aborted inside protobuf's reflection on the plan's nested fields).
+TEST(RecordReplay, ChangedPlanIsReportedAsADivergence) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(1.0), dir / "a.mcap").is_ok());
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  ro.config_yaml = "planner:\n  num_candidates: 5\n";
+  ro.config_source = "whatif.yaml";
+  ro.output = (dir / "b.mcap").string();
+  auto rep = replay::replay_log((dir / "a.mcap").string(), ro);
+  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+  ASSERT_TRUE(rep->divergence.has_value());
+  EXPECT_EQ(rep->divergence->topic, log::kTopicPlan);
+  EXPECT_FALSE(rep->divergence->field.empty());
+  EXPECT_NE(rep->divergence->logged, rep->divergence->replayed);
+  fs::remove_all(dir);
+}
+
 TEST(RecordReplay, ChangedDepthPixelOrPayloadByteFailsVerificationThere) {
   // One pixel of the sixth frame (or the first after it whose centre reading lies in 1..9 m)
   // is set to the depth of a voxel centre 0.5 m in front of the centre reading, chosen so that
