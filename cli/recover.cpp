@@ -20,7 +20,7 @@ const VerbRegistrar kRecover{Verb{
     [](CLI::App& sub) -> std::function<int()> {
       struct Args {
         std::string in, out, compression = "zstd";
-        bool keep_unverified = false;
+        bool keep_unverified = false, force = false;
       };
       auto a = std::make_shared<Args>();
       sub.add_option("IN", a->in, "damaged MCAP file")->required();
@@ -29,8 +29,12 @@ const VerbRegistrar kRecover{Verb{
           ->check(CLI::IsMember({"none", "zstd", "lz4"}));
       sub.add_flag("--keep-unverified", a->keep_unverified,
                    "keep the messages of chunks whose CRC does not match (they may be altered)");
+      sub.add_flag("--force", a->force, "Overwrite an existing output file");
       return [a]() -> int {
-        if (!output_is_not_input("recover", a->out, {a->in})) return kExitBadInput;
+        if (!output_is_not_input("recover", a->out, {a->in}) ||
+            !new_log_may_be_written("recover", a->out, a->force)) {
+          return kExitBadInput;
+        }
         mcap::RecoverOptions options;
         options.writer.profile.clear();                                          // keep the input's
         options.writer.compression = *mcap::compression_option(a->compression);  // checked

@@ -16,7 +16,7 @@ namespace {
 struct ReplayArgs {
   std::string file, config, output;
   double until = -1;
-  bool verify = false, json = false;
+  bool verify = false, json = false, force = false;
 };
 
 int run_replay(const ReplayArgs& a) {
@@ -25,7 +25,8 @@ int run_replay(const ReplayArgs& a) {
   if (a.until >= 0) {
     o.until_ns = a.until * 1e9 >= 9e18 ? UINT64_MAX : uint64_t(std::llround(a.until * 1e9));
   }
-  if (!a.output.empty() && !output_is_not_input("replay", a.output, {a.file, a.config})) {
+  if (!a.output.empty() && (!output_is_not_input("replay", a.output, {a.file, a.config}) ||
+                            !new_log_may_be_written("replay", a.output, a.force))) {
     return kExitBadInput;
   }
   if (!a.config.empty()) {
@@ -109,6 +110,7 @@ const VerbRegistrar kReplay{Verb{
       sub.add_option("--config", a->config,
                      "Pipeline YAML (keys of a run config's pipeline: section) for a what-if run");
       sub.add_option("-o,--output", a->output, "Write a new log of the replayed run");
+      sub.add_flag("--force", a->force, "Overwrite an existing -o file");
       sub.add_flag("--json", a->json, "Print one JSON object");
       return [a] { return run_replay(*a); };
     }}};

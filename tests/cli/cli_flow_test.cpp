@@ -201,6 +201,16 @@ TEST(CliMetrics, BadInputNamesItAndExitsTwo) {
   }
   r = semexp({"recover", cut.string(), "-o", rec.string()}, dir);
   EXPECT_EQ(r.code, 3) << r.err;
+  // recover and replay -o keep an existing file unless --force.
+  const std::string recovered = slurp(rec);
+  r = semexp({"recover", cut.string(), "-o", rec.string()}, dir);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  r = semexp({"replay", log.string(), "-o", rec.string()}, dir);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(slurp(rec), recovered);
+  r = semexp({"recover", cut.string(), "-o", rec.string(), "--force"}, dir);
+  EXPECT_EQ(r.code, 3) << r.err;
   r = semexp({"replay", "--verify", rec.string()}, dir);
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.err.find("no pipeline calls; nothing to verify"), std::string::npos) << r.err;
