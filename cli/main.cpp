@@ -2,6 +2,9 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
 #include <memory>
@@ -37,10 +40,21 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : semexp::cli::kExitBadInput;
   }
+  int code = semexp::cli::kExitBadInput;
   try {
-    return chosen ? chosen() : semexp::cli::kExitBadInput;
+    if (chosen) code = chosen();
   } catch (const std::exception& e) {
     std::cerr << "semexp: " << e.what() << "\n";
     return semexp::cli::kExitBadInput;
   }
+  // What a verb printed must have reached its destination: `cat > /dev/full` exited 0 with its
+  // output cut short.
+  std::cout.flush();
+  errno = 0;
+  if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::cerr << "semexp: standard output: write error"
+              << (errno != 0 ? std::string(": ") + std::strerror(errno) : std::string()) << "\n";
+    return code == 0 ? semexp::cli::kExitBadInput : code;
+  }
+  return code;
 }

@@ -184,6 +184,17 @@ TEST(LogCliCat, OneJsonLinePerMessageWithFilters) {
   EXPECT_EQ(tf["sequence"], 2);
 }
 
+// Output that cannot be written is an error, not a silently short listing.
+TEST(LogCliCat, AFullStandardOutputIsAnError) {
+  for (const char* verb : {"cat", "info"}) {
+    const std::string cmd = std::string(SEMEXP_BINARY_DIR "/semexp ") + verb + " " +
+                            kFixtureV1Path + " > /dev/full 2> /dev/null";
+    const int status = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(status)) << verb;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << verb;
+  }
+}
+
 TEST(LogCliBadInput, EveryVerbGivesOneLineAndExit2) {
   const std::string missing = temp_path("missing.mcap");
   const std::string text = temp_path("text.mcap");
