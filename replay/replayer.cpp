@@ -289,7 +289,15 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
     add_stages(result.wall_stages, {{stage, now - since}});
     since = now;
   };
+  // A logged output that is missing (a delta or plan the replay made and the log lacks) is a
+  // divergence unless its call is the log's last: a log cut by a crash can end between a call's
+  // event and its outputs.
+  std::optional<Divergence> missing;
   Status s = schedule.read(options.until_ns, [&](LoggedCall& call) -> bool {
+    if (missing) {
+      result.divergence = missing;
+      return false;
+    }
     uint64_t t = last_return_ns;
     lap("read", t);
     struct Stamp {
@@ -312,6 +320,11 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       d.logged = std::move(logged);
       d.replayed = std::move(replayed);
       result.divergence = d;
+    };
+    auto missing_output = [&](std::string_view topic, std::string field, std::string replayed) {
+      diverge(topic, std::move(field), "(none)", std::move(replayed));
+      missing = result.divergence;
+      result.divergence.reset();
     };
     switch (e.call()) {
       case semexp::PipelineEvent::CALL_INITIALISE: {
@@ -373,8 +386,10 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
           lap("write", t);
         }
         if (options.verify) {
-          // Compare every logged delta with the replayed one of the same kind, in order.
+          // Compare every logged delta with the replayed one of the same kind, in order; a
+          // replayed delta that no logged one matches is a divergence too (the log lost it).
           size_t j = 0;
+          std::vector<bool> matched(o->deltas.size(), false);
           for (auto& logged : call.deltas) {
             while (j < o->deltas.size() && delta_kind(o->deltas[j]) != logged.kind()) ++j;
             if (j == o->deltas.size()) {
@@ -407,7 +422,13 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
               diverge(delta_topic(logged.kind()), d.field, d.logged, d.replayed);
               return false;
             }
+            matched[j] = true;
             ++j;
+          }
+          for (size_t k = 0; k < matched.size() && !missing; ++k) {
+            if (matched[k]) continue;
+            const auto kind = delta_kind(o->deltas[k]);
+            missing_output(delta_topic(kind), "kind", semexp::MapDelta::Kind_Name(kind));
           }
           if (o->digest != e.output_digest()) {
             diverge(log::kTopicPipelineEvents, "output_digest", hex64(e.output_digest()),
@@ -451,7 +472,9 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
           lap("write", t);
         }
         if (options.verify) {
-          if (call.plan) {
+          if (!call.plan) {  // every successful planning call logs its plan
+            missing_output(log::kTopicPlan, "plan", "a plan");
+          } else {
             semexp::Plan logged = *call.plan;
             logged.mutable_stats()->clear_stage_timings();
             logged.mutable_stats()->clear_wall_total_ns();
@@ -493,6 +516,12 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
     for (const auto& line : w) {
       if (line != result.log_warnings.front()) result.log_warnings.push_back(line);
     }
+  }
+  if (missing && !result.divergence) {
+    result.log_warnings.push_back(path + ": the log ends within its last pipeline call (" +
+                                  missing->topic +
+                                  " is missing there): it was cut, and that "
+                                  "call's outputs are not all in it");
   }
   return result;
 }

@@ -113,9 +113,11 @@ TEST(RecordReplay, SameSeedSameLogAndVerifiedReplay) {
   fs::remove_all(dir);
 }
 
-// Copies a log message by message, letting `edit` change a message's bytes.
+// Copies a log message by message, letting `edit` change a message's bytes, and leaving out the
+// messages `keep` (when given) refuses.
 void copy_log(const fs::path& in, const fs::path& out,
-              const std::function<void(const mcap::MessageView&, std::string&)>& edit) {
+              const std::function<void(const mcap::MessageView&, std::string&)>& edit,
+              const std::function<bool(const mcap::MessageView&)>& keep = {}) {
   auto r = mcap::Reader::open(in.string());
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   mcap::WriterOptions wo;
@@ -134,6 +136,7 @@ void copy_log(const fs::path& in, const fs::path& out,
         *(*w)->add_channel(schema_ids[c.schema_id], c.topic, c.message_encoding, c.metadata);
   }
   ASSERT_TRUE(r->read_messages({}, [&](const mcap::MessageView& v) {
+                 if (keep && !keep(v)) return true;
                  std::string bytes(reinterpret_cast<const char*>(v.data.data()), v.data.size());
                  edit(v, bytes);
                  return (*w)
@@ -162,6 +165,28 @@ TEST(RecordReplay, ChangedPlanIsReportedAsADivergence) {
   EXPECT_EQ(rep->divergence->topic, log::kTopicPlan);
   EXPECT_FALSE(rep->divergence->field.empty());
   EXPECT_NE(rep->divergence->logged, rep->divergence->replayed);
+  fs::remove_all(dir);
+}
+
+// A logged delta or plan missing from the middle of a log is a divergence, not "verified"; at
+// the very end it is a cut log, and replay says so.
+TEST(RecordReplay, MissingLoggedOutputsAreDivergences) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(8.0), dir / "a.mcap").is_ok());
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  for (const std::string_view topic : {log::kTopicBackgroundDelta, log::kTopicPlan}) {
+    int seen = 0;
+    copy_log(
+        dir / "a.mcap", dir / "dropped.mcap", [](const mcap::MessageView&, std::string&) {},
+        [&](const mcap::MessageView& v) { return v.channel->topic != topic || ++seen != 2; });
+    ASSERT_GE(seen, 3) << topic;  // the second of several is left out
+    auto rep = replay::replay_log((dir / "dropped.mcap").string(), ro);
+    ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+    ASSERT_TRUE(rep->divergence.has_value()) << topic;
+    EXPECT_EQ(rep->divergence->topic, topic);
+    EXPECT_EQ(rep->divergence->logged, "(none)");
+  }
   fs::remove_all(dir);
 }
 
@@ -302,7 +327,11 @@ TEST(RecordReplay, KilledRecordingIsRecoveredAndReplayedToTheCut) {
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   EXPECT_FALSE(r->divergence) << r->divergence->describe();
   EXPECT_GT(r->frames, 3u);
-  EXPECT_TRUE(r->log_warnings.empty()) << r->log_warnings.front();
+  // The recovered file is whole; the kill may have cut its last call between the call's event
+  // and its outputs, which replay says.
+  for (const auto& w : r->log_warnings) {
+    EXPECT_NE(w.find("the log ends within its last pipeline call"), std::string::npos) << w;
+  }
   // The killed log itself replays as far as it goes, and says it could be read only in part.
   auto cut = replay::replay_log(path.string(), ro);
   ASSERT_TRUE(cut.is_ok()) << cut.status().message();
