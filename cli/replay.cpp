@@ -1,7 +1,9 @@
 // semexp replay: re-execute a log's pipeline calls, verify them, or write a what-if log.
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -12,6 +14,10 @@
 
 namespace semexp::cli {
 namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_replay_signal(int) { g_stop.store(true); }
 
 struct ReplayArgs {
   std::string file, config, output;
@@ -43,12 +49,24 @@ int run_replay(const ReplayArgs& a) {
     }
   }
   o.output = a.output;
+  // SIGINT and SIGTERM stop the replay after the current call: a what-if log is closed whole.
+  o.stop = &g_stop;
+  std::signal(SIGINT, on_replay_signal);
+  std::signal(SIGTERM, on_replay_signal);
   auto r = replay::replay_log(a.file, o);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   if (!r) {
     std::cerr << "semexp replay: " << r.status().message() << "\n";
     return kExitBadInput;
   }
   warn_if_read_in_part("replay", r->log_warnings);
+  if (r->interrupted) {
+    std::cerr << "semexp replay: interrupted by a signal after " << r->calls << " calls"
+              << (a.output.empty() ? std::string() : "; " + a.output + " is closed and holds them")
+              << (a.verify ? "; not verified past them" : "") << "\n";
+    return kExitProblems;
+  }
   if (r->calls == 0) {
     // Nothing was re-executed, so nothing was verified: not a success.
     std::cerr << "semexp replay: " << a.file << ": the log holds no pipeline calls"

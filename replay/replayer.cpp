@@ -298,6 +298,10 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       result.divergence = missing;
       return false;
     }
+    if (options.stop && options.stop->load()) {
+      result.interrupted = true;
+      return false;
+    }
     uint64_t t = last_return_ns;
     lap("read", t);
     struct Stamp {
@@ -504,7 +508,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!s) return s;
   if (!failure) return failure;
-  if (!result.divergence) {
+  if (!result.divergence && !result.interrupted) {
     pause_until(std::numeric_limits<uint64_t>::max(), true);
     if (on_end) on_end(pipe);
   }

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <atomic>
+
 #include "common/result.hpp"
 #include "pipeline/pipeline.hpp"
 #include "replay/log_codec.hpp"
@@ -32,6 +34,8 @@ struct ReplayOptions {
   // the last call see the final state.
   std::vector<uint64_t> pause_ns;
   std::function<void(const pipeline::Pipeline&, uint64_t time_ns)> on_pause;
+  // Set by a signal handler: stop after the current call, closing the output log cleanly.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct Divergence {
@@ -55,7 +59,8 @@ struct ReplayResult {
   // The log could be read only in part (truncated, not closed, a damaged chunk skipped): the
   // reader's warnings, the most telling first. The replay covers the part that was read.
   std::vector<std::string> log_warnings;
-  double speed() const;  // log time replayed per wall second (a multiple of real time)
+  bool interrupted = false;  // stopped by ReplayOptions::stop before the log's end
+  double speed() const;      // log time replayed per wall second (a multiple of real time)
 };
 
 // Called after each call with the pipeline's state then (for metrics and export: the map at

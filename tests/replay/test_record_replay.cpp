@@ -3,9 +3,11 @@
 // recording, one changed depth pixel makes it fail at that frame, a killed recording is
 // recovered and replayed up to the cut, and a TUM sequence imports and replays.
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <atomic>
 
 #include <filesystem>
 #include <fstream>
@@ -187,6 +189,30 @@ TEST(RecordReplay, MissingLoggedOutputsAreDivergences) {
     EXPECT_EQ(rep->divergence->topic, topic);
     EXPECT_EQ(rep->divergence->logged, "(none)");
   }
+  fs::remove_all(dir);
+}
+
+// A stop request (SIGINT, SIGTERM in the CLI) ends the replay after the current call, with the
+// what-if log closed whole.
+TEST(RecordReplay, StopRequestClosesTheWhatIfLog) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(2.0), dir / "a.mcap").is_ok());
+  std::atomic<bool> stop{false};
+  replay::ReplayOptions ro;
+  ro.output = (dir / "b.mcap").string();
+  ro.stop = &stop;
+  auto rep = replay::replay_log((dir / "a.mcap").string(), ro,
+                                [&](const pipeline::Pipeline&, const replay::LoggedCall&) {
+                                  stop = true;  // as a signal during the first call would
+                                  return true;
+                                });
+  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+  EXPECT_TRUE(rep->interrupted);
+  EXPECT_EQ(rep->calls, 1u);
+  auto r = mcap::Reader::open((dir / "b.mcap").string());
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  EXPECT_TRUE(r->warnings().empty()) << r->warnings().front();
+  EXPECT_TRUE(r->has_summary());
   fs::remove_all(dir);
 }
 
