@@ -17,7 +17,8 @@
 namespace semexp {
 
 inline Result<std::string> read_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: a FIFO without a writer does not block the open (it is refused below).
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) {
     const int e = errno;
     return Status(e == ENOENT ? ErrorCode::kNotFound : ErrorCode::kIo,

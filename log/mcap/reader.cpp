@@ -22,7 +22,9 @@ using detail::Location;
 
 Result<std::shared_ptr<const FileBytes>> FileBytes::map(const std::string& path) {
   std::string name = path;
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO without a writer returns at once (and is refused below as not a
+  // regular file) instead of blocking for ever.
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) return error(ErrorCode::kNotFound, path + ": cannot open: " + std::strerror(errno));
   struct stat st {};
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {

@@ -56,9 +56,17 @@ constexpr size_t kDrainAt = 1 << 20;  // staged small-record bytes before they a
 }
 
 Result<std::unique_ptr<Writer>> Writer::open(const std::string& path, WriterOptions options) {
-  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  // O_NONBLOCK: a FIFO without a reader fails at once (ENXIO) instead of blocking for ever;
+  // the descriptor is made blocking again for the writes.
+  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NONBLOCK, 0644);
+  if (fd >= 0) {
+    const int flags = ::fcntl(fd, F_GETFL);
+    if (flags >= 0) ::fcntl(fd, F_SETFL, flags & ~O_NONBLOCK);
+  }
   if (fd < 0) {
-    return error(ErrorCode::kIo, path + ": cannot create: " + std::strerror(errno));
+    return error(ErrorCode::kIo, path + ": cannot create: " +
+                                     (errno == ENXIO ? std::string("a FIFO that nothing reads")
+                                                     : std::string(std::strerror(errno))));
   }
   auto sink = std::make_unique<Sink>();
   sink->path = path;

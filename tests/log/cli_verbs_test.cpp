@@ -1,6 +1,7 @@
 // End-to-end tests of `semexp info`, `doctor`, `recover` and `cat` (cli/*.cpp): run the built
 // binary on good and bad files and check exit codes and output.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "log/log_writer.hpp"
+#include "log/mcap/mcap.hpp"
 #include "log/mcap/writer.hpp"
 #include "tests/common/shell.hpp"
 #include "tests/log/fixture_log.hpp"
@@ -193,6 +195,19 @@ TEST(LogCliCat, AFullStandardOutputIsAnError) {
     ASSERT_TRUE(WIFEXITED(status)) << verb;
     EXPECT_EQ(WEXITSTATUS(status), 2) << verb;
   }
+}
+
+// A FIFO that nothing writes (or reads) is refused at once; opening it once blocked for ever.
+TEST(LogCliBadInput, AFifoIsRefusedWithoutBlocking) {
+  const std::string fifo = temp_path("pipe.mcap");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const CliRun in = semexp({"info", fifo});
+  EXPECT_EQ(in.code, 2);
+  EXPECT_NE(in.err.find("not a regular file"), std::string::npos) << in.err;
+  auto w = mcap::Writer::open(fifo, {});
+  ASSERT_FALSE(w.is_ok());
+  EXPECT_NE(w.status().message().find("a FIFO that nothing reads"), std::string::npos)
+      << w.status().message();
 }
 
 TEST(LogCliBadInput, EveryVerbGivesOneLineAndExit2) {
