@@ -34,7 +34,8 @@ const VerbRegistrar kCat{Verb{
       sub.add_option("--topic", a->topics, "only this topic (repeatable)");
       sub.add_option("--start", a->start, "first log time, ns (inclusive)")
           ->check(unsigned_integer());
-      sub.add_option("--end", a->end, "last log time, ns (exclusive)")->check(unsigned_integer());
+      sub.add_option("--end", a->end, "end log time, ns (exclusive; 2^64-1: no end)")
+          ->check(unsigned_integer());
       return [a]() -> int {
         log::silence_protobuf_logging();
         auto reader = mcap::Reader::open(a->file);

@@ -41,7 +41,12 @@ const VerbRegistrar kRecover{Verb{
         options.keep_unverified = a->keep_unverified;
         auto report = mcap::recover(a->in, a->out, options);
         if (!report.is_ok()) {
-          std::cerr << "semexp: " << log::input_error(a->in, report.status()) << "\n";
+          // A failure writing the output names the output, not a byte of the input.
+          const std::string m = report.status().message();
+          std::cerr << "semexp: "
+                    << (m.rfind(a->out + ": ", 0) == 0 ? m
+                                                       : log::input_error(a->in, report.status()))
+                    << "\n";
           return kExitBadInput;
         }
         // The result must itself be a clean file.
