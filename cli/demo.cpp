@@ -43,6 +43,11 @@ int run_demo(const DemoArgs& a) {
     return kExitBadInput;
   }
   const std::string log_path = (fs::path(a.output) / "run.mcap").string();
+  // The demo is one run: run again into its folder, it replaces the previous one (its log,
+  // metrics, report and the files its export listed), and says so.
+  if (fs::exists(log_path, ec)) {
+    std::printf("replacing the previous demo in %s\n", a.output.c_str());
+  }
 
   std::printf("1/4 recording a semantic exploration of %s (%.0f s simulated, seed %llu)\n",
               a.scene.c_str(), a.max_time, static_cast<unsigned long long>(a.seed));

@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include "common/json_parse.hpp"
+#include "common/read_file.hpp"
 #include "viewer-export/obj_writer.hpp"
 #include "viewer-export/octomap_export.hpp"
 #include "viewer-export/ply_writer.hpp"
@@ -69,6 +71,8 @@ class Exporter {
  public:
   Exporter(const ExportOptions& options, std::filesystem::path dir)
       : options_(options), dir_(std::move(dir)) {}
+
+  bool wrote(const std::string& name) const { return names_.count(name) > 0; }
 
   // The checked path of a new file `name` inside the output folder.
   Result<std::filesystem::path> reserve(const std::string& name) {
@@ -464,6 +468,23 @@ Result<Manifest> export_all(const ExportInput& input, const ExportOptions& optio
   }
   Result<std::filesystem::path> dir = prepare_output_dir(out_dir);
   if (!dir) return dir.status();
+  // The files a previous export into this folder listed in its manifest: those this export does
+  // not write again are removed at the end, so that the folder holds one export, not a mix of
+  // two (the viewer page and manifest would list only the new). Other files are left alone.
+  std::vector<std::string> previous;
+  if (auto text = read_file((*dir / "manifest.json").string())) {
+    if (auto old = parse_json(*text, "manifest.json");
+        old && old->is_object() && old->contains("files") && (*old)["files"].is_array()) {
+      for (const auto& f : (*old)["files"]) {
+        if (!f.is_object() || !f.contains("file") || !f["file"].is_string()) continue;
+        const std::string name = f["file"].get<std::string>();
+        if (!name.empty() && name != "." && name != ".." &&
+            std::filesystem::path(name).filename() == name) {
+          previous.push_back(name);
+        }
+      }
+    }
+  }
   Exporter ex(options, *dir);
   ex.manifest().title = input.title;
   ex.manifest().colour_mode = options.colour_mode;
@@ -513,6 +534,14 @@ Result<Manifest> export_all(const ExportInput& input, const ExportOptions& optio
   self.file = "manifest.json";
   manifest.files.push_back(self);
   if (Status s = ex.write("manifest.json", manifest.to_json(), ManifestEntry{}); !s) return s;
+  for (const std::string& name : previous) {
+    std::error_code ec;
+    const auto p = *dir / name;
+    if (!ex.wrote(name) &&
+        std::filesystem::is_regular_file(std::filesystem::symlink_status(p, ec))) {
+      std::filesystem::remove(p, ec);
+    }
+  }
   return manifest;
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -237,6 +238,28 @@ TEST(ExportAll, LayersFilter) {
     EXPECT_TRUE(e.layer == "path" || e.layer == "manifest") << e.file;
   }
   EXPECT_EQ(m->files.size(), 3u);
+}
+
+// A second export into the folder of a first replaces it: the files the first listed and the
+// second does not write are removed; files no export listed are left alone.
+TEST(ExportAll, ASecondExportReplacesTheFirstsFiles) {
+  const fs::path dir = test::fresh_dir("export_again");
+  ExportOptions o;
+  o.viewer_page = false;
+  ExportInput first = two_times();
+  ASSERT_TRUE(export_all(first, o, dir.string()));
+  ASSERT_TRUE(fs::exists(dir / "path_t000002500ms.glb"));
+  std::ofstream(dir / "notes.txt") << "mine";
+  ExportInput second = two_times();
+  second.snapshots.erase(second.snapshots.begin());  // only t = 5 s
+  ASSERT_TRUE(export_all(second, o, dir.string()));
+  EXPECT_FALSE(fs::exists(dir / "path_t000002500ms.glb"));
+  EXPECT_TRUE(fs::exists(dir / "path_t000005000ms.glb"));
+  EXPECT_TRUE(fs::exists(dir / "notes.txt"));
+  const json j = json::parse(test::read_text(dir / "manifest.json"));
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.path().filename() != "notes.txt";
+  EXPECT_EQ(files, j["files"].size());
 }
 
 TEST(ExportAll, RejectsBadInput) {
