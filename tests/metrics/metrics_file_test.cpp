@@ -88,7 +88,7 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
     std::string from, to, what;
   };
   const Case cases[] = {
-      {"\"completeness_obj\"", "\"completeness_xxx\"", "final.completeness_obj is missing"},
+      {"\"completeness_obj\"", "\"completeness_typo\"", "final.completeness_obj is missing"},
       {"\"seed\": 3", "\"seed\": -3", "run.seed"},
       {"0.25", "\"a\" ", "series.objects_found[1] is not a number"},
       {"1.5", "-1 ", "series.time_s[1] is negative"},
