@@ -450,6 +450,9 @@ struct Recovery {
   ByteBuffer buf;
   uint64_t chunk_bytes_kept = 0, chunk_messages_kept = 0;
   std::set<uint16_t> bad_channels;
+  std::set<uint16_t> schemas;                // defined in the output
+  std::map<uint16_t, Channel> out_channels;  // by output id
+  std::map<uint16_t, uint16_t> remap;        // input channel id -> output id
   bool keep_unverified = false;
 
   Location top() const { return Location{name, 0, -1}; }
@@ -464,19 +467,63 @@ struct Recovery {
       note(at, "schema " + std::to_string(s.id) + " redefined differently; first kept");
       return {};
     }
+    if (st) schemas.insert(s.id);
     return st;
   }
+  // Input channel ids map to output ones: an id the input redefines (another topic, encoding
+  // or schema) gets a fresh output id from there on, so the messages after the redefinition
+  // keep their own channel instead of being filed under the first definition. A channel naming
+  // a schema the file never defines is kept without a schema, with its messages.
   Status add_channel(const Channel& c, uint64_t at) {
     Channel cc = c;
-    Status st = w->add_channel(cc);
-    if (!st && st.code() == ErrorCode::kInvalidArgument) {
-      note(at, "channel " + std::to_string(c.id) + ": " + st.message());
-      return {};
+    if (cc.schema_id != 0 && !schemas.count(cc.schema_id)) {
+      note(at, "channel " + std::to_string(c.id) + " (" + c.topic + ") names undefined schema " +
+                   std::to_string(c.schema_id) + "; kept without a schema");
+      cc.schema_id = 0;
     }
-    return st;
+    auto same_as = [&](uint16_t out_id) {
+      Channel probe = cc;
+      probe.id = out_id;
+      return out_channels.at(out_id) == probe;
+    };
+    if (auto cur = remap.find(c.id); cur != remap.end() && same_as(cur->second)) return {};
+    uint16_t id = c.id;
+    if (out_channels.count(id)) {
+      std::optional<uint16_t> fresh;
+      for (const auto& [out_id, ch] : out_channels) {
+        if (same_as(out_id)) fresh = out_id;  // redefined back to an earlier definition
+      }
+      for (uint32_t k = 0xFFFF + 1; !fresh && k-- > 0;) {  // from the top: clear of real ids
+        if (!out_channels.count(uint16_t(k))) fresh = uint16_t(k);
+      }
+      if (!fresh) {
+        note(at, "channel " + std::to_string(c.id) + " (" + c.topic + "): no channel id left");
+        remap.erase(c.id);
+        return {};
+      }
+      if (remap.count(c.id)) {
+        note(at, "channel " + std::to_string(c.id) + " redefined (" +
+                     out_channels.at(remap.at(c.id)).topic + " -> " + c.topic +
+                     "); its later messages are kept as channel " + std::to_string(*fresh));
+      }
+      id = *fresh;
+      if (out_channels.count(id)) {
+        remap[c.id] = id;
+        return {};
+      }
+    }
+    cc.id = id;
+    if (Status st = w->add_channel(cc); !st) return st;
+    out_channels.emplace(id, cc);
+    remap[c.id] = id;
+    return {};
   }
   Status add_message(const Message& m, uint64_t at) {
-    Status st = w->write_message(m.channel_id, m.sequence, m.log_time, m.publish_time, m.data);
+    const auto mapped = remap.find(m.channel_id);
+    const uint16_t channel = mapped != remap.end() ? mapped->second : uint16_t(0xFFFF);
+    Status st = mapped != remap.end()
+                    ? w->write_message(channel, m.sequence, m.log_time, m.publish_time, m.data)
+                    : error(ErrorCode::kInvalidArgument, "undefined channel");
     if (!st && st.code() == ErrorCode::kInvalidArgument) {
       if (bad_channels.insert(m.channel_id).second) {
         note(at, "messages on undefined channel " + std::to_string(m.channel_id) + " dropped");

@@ -8,8 +8,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 
+#include "log/mcap/codec.hpp"
 #include "log/mcap/mcap.hpp"
 #include "tests/log_mcap/test_util.hpp"
 
@@ -267,6 +269,38 @@ TEST(Recover, IgnoresAnInconsistentStatisticsRecord) {
   bool noted = false;
   for (const auto& n : rep->notes) noted |= n.find("Statistics record is inconsistent") != n.npos;
   EXPECT_TRUE(noted);
+}
+
+// A channel id the file redefines keeps its later messages on their own channel, and a channel
+// naming a schema the file never defines is kept (without a schema) with its messages.
+TEST(Recover, RedefinedChannelsAndUndefinedSchemasKeepTheirMessages) {
+  std::vector<uint8_t> file;
+  detail::Out o(&file);
+  o.raw(kMagic, sizeof kMagic);
+  detail::put_header(o, Header{"t", "hand-made"});
+  const uint8_t payload[2] = {1, 2};
+  detail::put_channel(o, Channel{1, 0, "/a", "raw", {}});
+  detail::put_message(o, 1, 0, 10, 10, payload);
+  detail::put_channel(o, Channel{1, 0, "/b", "raw", {}});  // the same id, another topic
+  detail::put_message(o, 1, 1, 20, 20, payload);
+  detail::put_channel(o, Channel{2, 9, "/c", "protobuf", {}});  // schema 9 is never defined
+  detail::put_message(o, 2, 2, 30, 30, payload);
+  detail::put_data_end(o, 0);
+  detail::put_footer(o, Footer{});
+  o.raw(kMagic, sizeof kMagic);
+  std::vector<uint8_t> out;
+  auto rep = recover_buffer(file, "hand.mcap", &out, {});
+  ASSERT_TRUE(rep) << rep.status().message();
+  EXPECT_EQ(rep->messages_kept, 3u);
+  EXPECT_EQ(rep->messages_lost_estimate, 0u);
+  std::map<uint64_t, std::string> topic_at;
+  auto r = Reader::open_buffer(out);
+  ASSERT_TRUE(r) << r.status().message();
+  ASSERT_TRUE(r->read_messages({}, [&](const MessageView& m) {
+    topic_at[m.log_time] = m.channel->topic;
+    return true;
+  }));
+  EXPECT_EQ(topic_at, (std::map<uint64_t, std::string>{{10, "/a"}, {20, "/b"}, {30, "/c"}}));
 }
 
 TEST(Recover, ResynchronisesAfterGarbageInTheMiddle) {
