@@ -8,6 +8,7 @@
 #include <exception>
 #include <iostream>
 #include <memory>
+#include <new>
 
 #include "cli/verb.hpp"
 #include "common/huge_pages.hpp"
@@ -43,6 +44,12 @@ int main(int argc, char** argv) {
   int code = semexp::cli::kExitBadInput;
   try {
     if (chosen) code = chosen();
+  } catch (const std::bad_alloc&) {
+    // Logs written so far are closed by their writers' destructors during the unwinding.
+    std::cerr << "semexp: out of memory; a configuration asking for a very fine map "
+                 "(background.resolution, class resolutions) or very large planner budgets "
+                 "needs more than this machine has\n";
+    return semexp::cli::kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "semexp: " << e.what() << "\n";
     return semexp::cli::kExitBadInput;
