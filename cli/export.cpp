@@ -1,9 +1,9 @@
 // semexp export: meshes, the path, candidates, OctoMap files and the offline viewer of a log.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 #include "cli/verb.hpp"
 #include "viewer-export/log_export.hpp"
@@ -35,10 +35,10 @@ int run_export(const ExportArgs& a) {
   viewer_export::LogExportOptions lo;
   lo.at_s = a.at;
   lo.gt_scene = a.gt;
-  for (const std::string& item : {std::string("gt"), std::string("ground_truth")}) {
-    std::stringstream ss(a.what);
-    for (std::string w; std::getline(ss, w, ',');) lo.gt_required |= w == item;
-  }
+  // Asked for by name (not only as part of "all"): a log that names no scene is then an error.
+  lo.gt_required =
+      a.what != "all" && std::find(eo.layers.begin(), eo.layers.end(),
+                                   viewer_export::Layer::kGroundTruth) != eo.layers.end();
   auto input = viewer_export::export_input_from_log(a.file, lo, eo);
   if (!input) {
     std::cerr << "semexp export: " << input.status().message() << "\n";

@@ -313,8 +313,8 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
     if (result.calls == 0) result.first_ns = call.time_ns;
     result.last_ns = call.time_ns;
     ++result.calls;
-    auto diverge = [&](std::string_view topic, std::string field, std::string logged,
-                       std::string replayed) {
+    auto divergence = [&](std::string_view topic, std::string field, std::string logged,
+                          std::string replayed) {
       Divergence d;
       d.time_ns = call.time_ns;
       d.topic = std::string(topic);
@@ -323,12 +323,15 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
       d.field = std::move(field);
       d.logged = std::move(logged);
       d.replayed = std::move(replayed);
-      result.divergence = d;
+      return d;
+    };
+    auto diverge = [&](std::string_view topic, std::string field, std::string logged,
+                       std::string replayed) {
+      result.divergence =
+          divergence(topic, std::move(field), std::move(logged), std::move(replayed));
     };
     auto missing_output = [&](std::string_view topic, std::string field, std::string replayed) {
-      diverge(topic, std::move(field), "(none)", std::move(replayed));
-      missing = result.divergence;
-      result.divergence.reset();
+      missing = divergence(topic, std::move(field), "(none)", std::move(replayed));
     };
     switch (e.call()) {
       case semexp::PipelineEvent::CALL_INITIALISE: {
