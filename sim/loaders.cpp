@@ -1,4 +1,6 @@
 // Scene loaders: the bundled format, Matterport3D house segmentations, assimp formats.
+#include <assimp/DefaultIOSystem.h>
+#include <assimp/MemoryIOWrapper.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -370,6 +372,73 @@ Result<Scene> load_matterport_scene(const std::string& ply_path, const std::stri
 
 // ---- assimp formats -----------------------------------------------------------------------
 
+// assimp's OBJ importer merges every object statement ("o NAME") of one name into one object,
+// so two chairs both called "chair" became one instance. The text assimp reads has each
+// repeated name made unique ("chair_1", skipping names the file uses); groups ("g") keep the
+// format's meaning, where a group named again is the same group. Empty if nothing repeats.
+std::string obj_with_unique_object_names(std::string_view text) {
+  auto statement = [](std::string_view line, std::string_view* name) {
+    size_t i = line.find_first_not_of(" \t");
+    if (i == std::string_view::npos || line[i] != 'o' || i + 1 >= line.size() ||
+        (line[i + 1] != ' ' && line[i + 1] != '\t'))
+      return false;
+    std::string_view rest = line.substr(i + 1);
+    const size_t b = rest.find_first_not_of(" \t"), e = rest.find_last_not_of(" \t\r");
+    *name = b == std::string_view::npos ? std::string_view() : rest.substr(b, e - b + 1);
+    return true;
+  };
+  std::vector<std::string_view> lines;
+  for (size_t at = 0; at <= text.size();) {
+    const size_t nl = text.find('\n', at);
+    const size_t end = nl == std::string_view::npos ? text.size() : nl;
+    lines.push_back(text.substr(at, end - at));
+    at = end + 1;
+  }
+  std::set<std::string, std::less<>> used;
+  bool repeats = false;
+  for (auto l : lines) {
+    std::string_view name;
+    if (statement(l, &name) && !used.emplace(name).second) repeats = true;
+  }
+  if (!repeats) return {};
+  std::string out;
+  out.reserve(text.size() + 64);
+  std::set<std::string, std::less<>> seen;
+  for (size_t k = 0; k < lines.size(); ++k) {
+    std::string_view name;
+    if (statement(lines[k], &name) && !seen.emplace(name).second) {
+      std::string fresh;
+      for (int n = 1; fresh.empty() || used.count(fresh); ++n)
+        fresh = std::string(name) + "_" + std::to_string(n);
+      used.insert(fresh);
+      seen.insert(fresh);
+      out += "o " + fresh;
+    } else {
+      out += lines[k];
+    }
+    if (k + 1 < lines.size()) out += '\n';
+  }
+  return out;
+}
+
+// Serves `text` in place of the file at `path`; every other file (materials, buffers) from disk.
+class ReplacedFileIO : public Assimp::DefaultIOSystem {
+ public:
+  ReplacedFileIO(std::string path, std::string text)
+      : path_(std::move(path)), text_(std::move(text)) {}
+  Assimp::IOStream* Open(const char* file, const char* mode) override {
+    std::error_code ec;
+    if (file && fs::equivalent(fs::path(file), fs::path(path_), ec)) {
+      return new Assimp::MemoryIOStream(reinterpret_cast<const uint8_t*>(text_.data()),
+                                        text_.size(), false);
+    }
+    return Assimp::DefaultIOSystem::Open(file, mode);
+  }
+
+ private:
+  std::string path_, text_;
+};
+
 Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& options) {
   auto bytes = read_file(path);
   if (!bytes) return bytes.status();
@@ -423,6 +492,10 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
         }
       }
     }
+  }
+  if (ext == ".obj") {
+    std::string text = obj_with_unique_object_names(*bytes);
+    if (!text.empty()) importer.SetIOHandler(new ReplacedFileIO(path, std::move(text)));
   }
   // From the path, not the bytes: text formats reference side files (buffers, materials).
   const aiScene* ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "sim/scene.hpp"
@@ -113,6 +114,44 @@ TEST(Loaders, ObjNodesAsInstances) {
     break;
   }
   EXPECT_TRUE(red);
+}
+
+TEST(Loaders, ObjObjectsSharingANameStaySeparateInstances) {
+  // Two boxes both called "chair" (and one "chair_1", which the renaming must not reuse), with
+  // a material from a side file: assimp alone merged the two "chair"s into one object.
+  const auto dir = std::filesystem::temp_directory_path() / "semexp_obj_same_names";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "m.mtl") << "newmtl red\nKd 1 0 0\n";
+  std::string obj = "mtllib m.mtl\nusemtl red\n";
+  int base = 1;
+  for (const char* name : {"chair", "chair_1", "chair ", "room"}) {
+    obj += std::string("o ") + name + "\n";
+    const float x = float(base);
+    for (float dz : {0.0f, 1.0f}) {
+      obj += "v " + std::to_string(x) + " 0 " + std::to_string(dz) + "\nv " +
+             std::to_string(x + 0.5f) + " 0 " + std::to_string(dz) + "\n";
+    }
+    obj += "f " + std::to_string(base) + " " + std::to_string(base + 1) + " " +
+           std::to_string(base + 3) + "\n";
+    base += 4;
+  }
+  const std::string path = (dir / "same.obj").string();
+  std::ofstream(path) << obj;
+  auto s = load_scene(path);
+  ASSERT_TRUE(s.is_ok()) << s.status().message();
+  ASSERT_EQ(s->instances().size(), 4u);
+  std::set<std::string> names;
+  int chairs = 0;
+  for (const auto& inst : s->instances()) {
+    names.insert(inst.name);
+    chairs += inst.class_name == "chair";
+    EXPECT_EQ(inst.num_faces, 1u) << inst.name;
+  }
+  EXPECT_EQ(chairs, 3);
+  EXPECT_EQ(names.size(), 4u);
+  EXPECT_EQ(s->vertex_colors()[0], (std::array<uint8_t, 3>{255, 0, 0}));
+  EXPECT_EQ(s->checksum(), file_sha256(path));
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Loaders, GltfAndGlbAreYUpConvertedToZUp) {
