@@ -23,6 +23,19 @@ std::string hex64(uint64_t v) {
   return s.str();
 }
 
+// The replayed delta a logged one stands for: the first one not yet matched of its kind and
+// object. A call's messages share one log time, and a file rewritten by another tool may hold
+// them in another order: the order is not relied on. o.size() when there is none.
+size_t replayed_counterpart(const std::vector<pipeline::MapDeltaOutput>& o,
+                            const std::vector<bool>& matched, const semexp::MapDelta& logged) {
+  for (size_t j = 0; j < o.size(); ++j) {
+    if (!matched[j] && delta_kind(o[j]) == logged.kind() &&
+        (logged.kind() != semexp::MapDelta::KIND_OBJECT || o[j].object_id == logged.object_id()))
+      return j;
+  }
+  return o.size();
+}
+
 // Reports the first field that differs between two messages of the same type, with both
 // values; wall-clock fields (named wall_* or stage_timings) are not compared.
 class FirstDifference : public pb::util::MessageDifferencer::Reporter {
@@ -347,10 +360,14 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
           }
         }
         if (options.verify && o.digest != e.output_digest()) {
-          for (size_t i = 0; i < o.deltas.size() && i < call.deltas.size(); ++i) {
+          std::vector<bool> matched(o.deltas.size(), false);
+          for (const auto& logged : call.deltas) {
+            const size_t j = replayed_counterpart(o.deltas, matched, logged);
+            if (j == o.deltas.size()) continue;
+            matched[j] = true;
             Divergence d;
-            if (differ(call.deltas[i], delta_message(o.deltas[i], 0, o.map_version, false), d)) {
-              diverge(delta_topic(call.deltas[i].kind()), d.field, d.logged, d.replayed);
+            if (differ(logged, delta_message(o.deltas[j], 0, o.map_version, false), d)) {
+              diverge(delta_topic(logged.kind()), d.field, d.logged, d.replayed);
               return false;
             }
           }
@@ -395,10 +412,9 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
         if (options.verify) {
           // Compare every logged delta with the replayed one of the same kind, in order; a
           // replayed delta that no logged one matches is a divergence too (the log lost it).
-          size_t j = 0;
           std::vector<bool> matched(o->deltas.size(), false);
           for (auto& logged : call.deltas) {
-            while (j < o->deltas.size() && delta_kind(o->deltas[j]) != logged.kind()) ++j;
+            const size_t j = replayed_counterpart(o->deltas, matched, logged);
             if (j == o->deltas.size()) {
               diverge(delta_topic(logged.kind()), "kind",
                       semexp::MapDelta::Kind_Name(logged.kind()), "(none)");
@@ -430,7 +446,6 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
               return false;
             }
             matched[j] = true;
-            ++j;
           }
           for (size_t k = 0; k < matched.size() && !missing; ++k) {
             if (matched[k]) continue;

@@ -3,6 +3,7 @@
 // recording, one changed depth pixel makes it fail at that frame, a killed recording is
 // recovered and replayed up to the cut, and a TUM sequence imports and replays.
 #include <gtest/gtest.h>
+#include <algorithm>
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -116,10 +117,12 @@ TEST(RecordReplay, SameSeedSameLogAndVerifiedReplay) {
 }
 
 // Copies a log message by message, letting `edit` change a message's bytes, and leaving out the
-// messages `keep` (when given) refuses.
+// messages `keep` (when given) refuses; `reverse_ties` writes the messages of each log time in
+// the reverse order, as another tool may.
 void copy_log(const fs::path& in, const fs::path& out,
               const std::function<void(const mcap::MessageView&, std::string&)>& edit,
-              const std::function<bool(const mcap::MessageView&)>& keep = {}) {
+              const std::function<bool(const mcap::MessageView&)>& keep = {},
+              bool reverse_ties = false) {
   auto r = mcap::Reader::open(in.string());
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   mcap::WriterOptions wo;
@@ -137,17 +140,34 @@ void copy_log(const fs::path& in, const fs::path& out,
     channel_ids[id] =
         *(*w)->add_channel(schema_ids[c.schema_id], c.topic, c.message_encoding, c.metadata);
   }
+  struct Message {
+    uint16_t channel;
+    uint32_t sequence;
+    uint64_t log_time, publish_time;
+    std::string bytes;
+  };
+  std::vector<Message> messages;
   ASSERT_TRUE(r->read_messages({}, [&](const mcap::MessageView& v) {
                  if (keep && !keep(v)) return true;
                  std::string bytes(reinterpret_cast<const char*>(v.data.data()), v.data.size());
                  edit(v, bytes);
-                 return (*w)
-                     ->write_message(
-                         channel_ids[v.channel->id], v.sequence, v.log_time, v.publish_time,
-                         std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(bytes.data()),
-                                                  bytes.size()))
-                     .is_ok();
+                 messages.push_back({channel_ids[v.channel->id], v.sequence, v.log_time,
+                                     v.publish_time, std::move(bytes)});
+                 return true;
                }).is_ok());
+  for (size_t b = 0; reverse_ties && b < messages.size();) {
+    size_t e = b;
+    while (e < messages.size() && messages[e].log_time == messages[b].log_time) ++e;
+    std::reverse(messages.begin() + std::ptrdiff_t(b), messages.begin() + std::ptrdiff_t(e));
+    b = e;
+  }
+  for (const Message& m : messages) {
+    ASSERT_TRUE(
+        (*w)->write_message(m.channel, m.sequence, m.log_time, m.publish_time,
+                            std::span<const uint8_t>(
+                                reinterpret_cast<const uint8_t*>(m.bytes.data()), m.bytes.size()))
+            .is_ok());
+  }
   ASSERT_TRUE((*w)->close().is_ok());
 }
 
@@ -167,6 +187,23 @@ TEST(RecordReplay, ChangedPlanIsReportedAsADivergence) {
   EXPECT_EQ(rep->divergence->topic, log::kTopicPlan);
   EXPECT_FALSE(rep->divergence->field.empty());
   EXPECT_NE(rep->divergence->logged, rep->divergence->replayed);
+  fs::remove_all(dir);
+}
+
+// Another tool may write the messages of one log time in another order: replay neither relies
+// on it nor reports a divergence (the history delta came first and was once "missing").
+TEST(RecordReplay, OrderWithinALogTimeIsNotRelied) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(4.0), dir / "a.mcap").is_ok());
+  copy_log(
+      dir / "a.mcap", dir / "reversed.mcap", [](const mcap::MessageView&, std::string&) {}, {},
+      /*reverse_ties=*/true);
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto rep = replay::replay_log((dir / "reversed.mcap").string(), ro);
+  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+  EXPECT_FALSE(rep->divergence) << rep->divergence->describe();
+  EXPECT_GT(rep->plans, 0u);
   fs::remove_all(dir);
 }
 
