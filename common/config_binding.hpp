@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -23,6 +24,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -328,12 +330,62 @@ class ConfigWriter {
   YAML::Emitter& out_;
 };
 
+// The offset of the first byte that cannot be in a YAML text file: a control character other
+// than tab, line feed and carriage return, or a byte outside a well-formed UTF-8 sequence.
+// npos when there is none.
+inline size_t first_non_text_byte(std::string_view s) {
+  for (size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7F) return i;
+      ++i;
+      continue;
+    }
+    // Lead byte: the count of continuation bytes and the range of the first one.
+    size_t n = 0;
+    unsigned char lo = 0x80, hi = 0xBF;
+    if (c >= 0xC2 && c <= 0xDF) {
+      n = 1;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      n = 2;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      n = 3;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    } else {
+      return i;
+    }
+    for (size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return i;
+      const auto b = static_cast<unsigned char>(s[i + k]);
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xBF)) return i;
+    }
+    i += n + 1;
+  }
+  return std::string_view::npos;
+}
+
 // Parses YAML text into `value` (a struct with a describe()). `source` names the input in errors.
 template <typename T>
 Status load_yaml(const std::string& text, const std::string& source, T& value) {
+  if (const size_t at = first_non_text_byte(text); at != std::string_view::npos) {
+    const size_t line = size_t(std::count(text.begin(), text.begin() + std::ptrdiff_t(at), '\n'));
+    return Status(ErrorCode::kInvalidArgument, source + ":" + std::to_string(line + 1) +
+                                                   ": not a YAML text file (byte " +
+                                                   std::to_string(at) + " is not UTF-8 text)");
+  }
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    // Empty documents (a trailing "---") hold nothing.
+    std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    std::erase_if(docs, [](const YAML::Node& d) { return d.IsNull(); });
+    if (docs.size() > 1) {
+      return Status(ErrorCode::kInvalidArgument, source + ": holds " + std::to_string(docs.size()) +
+                                                     " YAML documents; a configuration is one");
+    }
+    if (!docs.empty()) root = docs.front();
   } catch (const YAML::Exception& e) {
     return Status(ErrorCode::kInvalidArgument,
                   source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);

@@ -101,6 +101,36 @@ TEST(ConfigBinding, RejectsWrongTypes) {
   EXPECT_FALSE(s.is_ok());
 }
 
+// A binary file given as a configuration (a PNG, a UTF-16 text) and a file of several YAML
+// documents were once read as an empty configuration or as their first document.
+TEST(ConfigBinding, RejectsNonTextAndSeveralDocuments) {
+  const struct {
+    std::string text, expected;
+  } bad[] = {
+      {"\xff\xfen\x00:\x00 \x005\x00", "run.yaml:1: not a YAML text file (byte 0 "},
+      {std::string("n: 5\n\x89PNG\r\n\x1a\n", 14), "run.yaml:2: not a YAML text file (byte 5 "},
+      {std::string("n: 5\nseed: 1\x00", 13), "run.yaml:2: not a YAML text file (byte 12 "},
+      {"n: 5 # \xe2\x82\n", "run.yaml:1: not a YAML text file (byte 7 "},      // cut sequence
+      {"n: 5 # \xed\xa0\x80\n", "run.yaml:1: not a YAML text file (byte 7 "},  // surrogate
+      {"n: 5\n---\nn: 6\n", "run.yaml: holds 2 YAML documents; a configuration is one"},
+  };
+  for (const auto& b : bad) {
+    Outer c;
+    Status s = load_yaml(b.text, "run.yaml", c);
+    ASSERT_FALSE(s.is_ok()) << b.expected;
+    EXPECT_NE(s.message().find(b.expected), std::string::npos) << s.message();
+    EXPECT_EQ(c.n, 20);
+  }
+  // UTF-8 (with or without its byte order mark) and a trailing empty document are fine.
+  for (const std::string good : {"\xef\xbb\xbfn: 5\n", "n: 5 # caf\xc3\xa9 \xf0\x9f\x98\x80\n",
+                                 "n: 5\n---\n", "---\nn: 5\n...\n"}) {
+    Outer c;
+    Status s = load_yaml(good, "run.yaml", c);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    EXPECT_EQ(c.n, 5);
+  }
+}
+
 }  // namespace
 }  // namespace semexp::config
 
