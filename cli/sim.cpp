@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <charconv>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -51,6 +52,15 @@ int sim_render(const SimRenderOptions& o) {
   if (!parse_pose(o.pose, pose)) {
     std::cerr << "semexp sim render: --pose: want x,y,z,yaw (four numbers), got '" << o.pose
               << "'\n";
+    return kExitBadInput;
+  }
+  // The ray tracer's coordinates are single precision: beyond 1e18 its rays are invalid, and
+  // far before that a centimetre is lost. Poses are bounded as the TUM importer's are.
+  constexpr float kMaxCoordinate = 1e5f;
+  if (std::abs(pose[0]) > kMaxCoordinate || std::abs(pose[1]) > kMaxCoordinate ||
+      std::abs(pose[2]) > kMaxCoordinate) {
+    std::cerr << "semexp sim render: --pose: x, y and z must be within 100 km of the origin, got '"
+              << o.pose << "'\n";
     return kExitBadInput;
   }
   sim::LoadOptions lo;

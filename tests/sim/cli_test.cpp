@@ -63,6 +63,11 @@ TEST(Cli, BadInputExitsTwoWithMessage) {
                  " --pose 1,2 -o /tmp/semexp_cli_test_unused");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("--pose"), std::string::npos) << r.out;
+  // Far away, the ray tracer once aborted on an assertion.
+  r = run_semexp("sim render " + testing::source_path("tests/data/sim/tiny_scene.ply") +
+                 " --pose 1e30,0,1,0 -o /tmp/semexp_cli_test_unused");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("within 100 km"), std::string::npos) << r.out;
   r = run_semexp("scene info " + testing::source_path("tests/data/sim/objects.gltf") +
                  " --class-pattern nonsense");
   EXPECT_EQ(r.status, 2);
