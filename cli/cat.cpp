@@ -1,6 +1,7 @@
 // semexp cat FILE [--topic T]... [--start NS] [--end NS]: one JSON line per message, in log-time
 // order, with the fields decoded where the schema allows (any protobuf or JSON MCAP file).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 
 #include <iostream>
 #include <memory>
@@ -37,6 +38,11 @@ const VerbRegistrar kCat{Verb{
       sub.add_option("--end", a->end, "end log time, ns (exclusive; 2^64-1: no end)")
           ->check(unsigned_integer());
       return [a]() -> int {
+        if (a->start >= a->end) {
+          std::cerr << "semexp cat: --start " << a->start << " is not before --end " << a->end
+                    << "\n";
+          return kExitBadInput;
+        }
         log::silence_protobuf_logging();
         auto reader = mcap::Reader::open(a->file);
         if (!reader.is_ok()) {
@@ -84,6 +90,15 @@ const VerbRegistrar kCat{Verb{
                                                         log::primary_warning(reader->warnings())))
                     << "\n";
           return kExitBadInput;
+        }
+        // A misspelt topic printed nothing and said nothing.
+        for (const std::string& t : a->topics) {
+          const bool known = std::any_of(reader->channels().begin(), reader->channels().end(),
+                                         [&](const auto& c) { return c.second.topic == t; });
+          if (!known) {
+            std::cerr << "semexp cat: warning: " << a->file << " has no channel with topic '" << t
+                      << "'\n";
+          }
         }
         if (undecoded > 0) {
           std::cerr << "semexp: " << a->file << ": " << undecoded

@@ -184,6 +184,16 @@ TEST(LogCliCat, OneJsonLinePerMessageWithFilters) {
   const auto tf = nlohmann::json::parse(filtered[0]);
   EXPECT_EQ(tf["message"]["parent_frame_id"], "world");
   EXPECT_EQ(tf["sequence"], 2);
+  EXPECT_EQ(some.err, "");
+
+  // An empty time range and a misspelt topic once printed nothing and said nothing.
+  const CliRun empty = semexp({"cat", kFixtureV1Path, "--start", "10", "--end", "5"});
+  EXPECT_EQ(empty.code, 2);
+  EXPECT_NE(empty.err.find("--start 10 is not before --end 5"), std::string::npos) << empty.err;
+  const CliRun typo = semexp({"cat", kFixtureV1Path, "--topic", "/planer/plan"});
+  EXPECT_EQ(typo.code, 0);
+  EXPECT_EQ(typo.out, "");
+  EXPECT_NE(typo.err.find("no channel with topic '/planer/plan'"), std::string::npos) << typo.err;
 }
 
 // Output that cannot be written is an error, not a silently short listing.
