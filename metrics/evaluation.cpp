@@ -20,11 +20,13 @@ bool positive_finite(double v) { return std::isfinite(v) && v > 0; }
 
 // The distinct vertices referenced by `faces`, in index order.
 std::vector<Eigen::Vector3f> face_vertices(const pipeline::TriangleMesh& mesh,
-                                           std::span<const uint32_t> faces) {
+                                           std::span<const uint32_t> faces, size_t vertex_limit) {
   std::vector<uint32_t> ids;
   ids.reserve(faces.size() * 3);
   for (uint32_t f : faces) {
-    for (uint32_t v : mesh.faces[f]) ids.push_back(v);
+    for (uint32_t v : mesh.faces[f]) {
+      if (v < vertex_limit) ids.push_back(v);
+    }
   }
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
@@ -203,7 +205,8 @@ Result<Evaluator> Evaluator::create(GroundTruth gt, EvaluationConfig config) {
   const GroundTruth& g = impl->gt;
   const EvaluationConfig& c = impl->config;
 
-  auto full = SurfaceDistance::build(g.mesh, "ground truth mesh");
+  auto full =
+      SurfaceDistance::build(g.whole_mesh.empty() ? g.mesh : g.whole_mesh, "ground truth mesh");
   if (!full) return full.status();
   impl->degenerate = full->degenerate_count();
   impl->full.emplace(std::move(full).value());
@@ -241,7 +244,7 @@ Result<Evaluator> Evaluator::create(GroundTruth gt, EvaluationConfig config) {
             " per m^2 on " + std::to_string(impl->full->area()) +
             " m^2 of ground truth exceeds 5e7 samples");
   }
-  impl->bg_vertices = face_vertices(g.mesh, bg_faces);
+  impl->bg_vertices = face_vertices(g.mesh, bg_faces, g.scene_vertex_count);
   impl->bg_samples = sample_surface(g.mesh, bg_faces, c.sample_density_per_m2, c.sample_seed);
   for (uint32_t f : bg_faces) {
     const auto& t = g.mesh.faces[f];
@@ -251,7 +254,7 @@ Result<Evaluator> Evaluator::create(GroundTruth gt, EvaluationConfig config) {
   for (size_t k = 0; k < impl->objects.size(); ++k) {
     auto& o = impl->objects[k];
     const auto& faces = object_faces[k];
-    o.vertices = face_vertices(g.mesh, faces);
+    o.vertices = face_vertices(g.mesh, faces, g.scene_vertex_count);
     // Each object's samples from its own stream, so adding an object changes no other's.
     o.samples = sample_surface(g.mesh, faces, c.sample_density_per_m2,
                                c.sample_seed ^ (0x5851F42D4C957F2Dull * (uint64_t(o.id) + 1)));

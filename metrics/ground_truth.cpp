@@ -41,6 +41,7 @@ Status validate_mesh(const pipeline::TriangleMesh& mesh, const std::string& name
 
 Status GroundTruth::validate(const std::string& name) const {
   if (Status s = validate_mesh(mesh, name + " mesh"); !s) return s;
+  if (Status s = validate_mesh(whole_mesh, name + " whole mesh"); !s) return s;
   if (face_instance.size() != mesh.faces.size()) {
     return error(ErrorCode::kBadInput, name + ": " + std::to_string(face_instance.size()) +
                                            " face instance ids for " +

@@ -4,6 +4,7 @@
 // know nothing of the simulator. Values only; not thread safe for concurrent writes.
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -41,6 +42,13 @@ struct GroundTruth {
   std::vector<uint32_t> face_instance;
   std::vector<GtInstance> instances;
   Aabb bounds;  // the scene's bounds for explored-volume shares; empty = the mesh's AABB
+  // The whole scene when `mesh` is cropped to a region: background accuracy is measured
+  // against it (a vertex reconstructed just outside the region lies on a real surface). Empty:
+  // `mesh`.
+  pipeline::TriangleMesh whole_mesh;
+  // The leading `mesh` vertices that are the scene's own; the rest are points the cropping made
+  // on the region's faces, which vertex completeness ("ground-truth mesh vertices") leaves out.
+  size_t scene_vertex_count = SIZE_MAX;
 
   // Checks sizes, indices and finiteness; the message names `name` and the position.
   Status validate(const std::string& name = "ground truth") const;

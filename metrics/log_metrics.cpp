@@ -1,10 +1,13 @@
 #include "metrics/log_metrics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <set>
+
+#include <yaml-cpp/yaml.h>
 
 #include "log/log_reader.hpp"
 #include "pipeline/mapping/background_mesh.hpp"
@@ -13,7 +16,49 @@
 
 namespace semexp::metrics {
 
-GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::AlignedBox3f& region) {
+namespace {
+
+// A vertex of a face being clipped: where it is, its colour, and the mesh vertex it is (-1 for
+// a point made by the clipping).
+struct ClipVertex {
+  Eigen::Vector3f p;
+  Eigen::Vector3f color;
+  int64_t index;
+};
+
+// Sutherland-Hodgman clipping of a convex polygon to a box, one face of the box at a time; the
+// points made lie exactly on the box's faces, their colours interpolated.
+std::vector<ClipVertex> clip_to_box(std::vector<ClipVertex> poly, const Eigen::AlignedBox3f& box) {
+  std::vector<ClipVertex> out;
+  for (int axis = 0; axis < 3 && !poly.empty(); ++axis) {
+    for (int side = 0; side < 2 && !poly.empty(); ++side) {
+      const float bound = side == 0 ? box.min()[axis] : box.max()[axis];
+      auto inside = [&](const ClipVertex& v) {
+        return side == 0 ? v.p[axis] >= bound : v.p[axis] <= bound;
+      };
+      out.clear();
+      for (size_t i = 0; i < poly.size(); ++i) {
+        const ClipVertex& cur = poly[i];
+        const ClipVertex& prev = poly[(i + poly.size() - 1) % poly.size()];
+        if (inside(cur) != inside(prev)) {
+          const float t = (bound - prev.p[axis]) / (cur.p[axis] - prev.p[axis]);
+          ClipVertex x{prev.p + t * (cur.p - prev.p), prev.color + t * (cur.color - prev.color),
+                       -1};
+          x.p[axis] = bound;
+          out.push_back(x);
+        }
+        if (inside(cur)) out.push_back(cur);
+      }
+      poly.swap(out);
+    }
+  }
+  return poly;
+}
+
+}  // namespace
+
+GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::AlignedBox3f& region,
+                                    const std::vector<std::string>& whole_classes) {
   GroundTruth gt;
   const bool crop = !region.isEmpty() && !region.contains(scene.bounds());
   const auto& V = scene.vertices();
@@ -31,7 +76,7 @@ GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::Aligne
     sum += area * (a + b + c) / 3.0;
     w += area;
   }
-  std::set<uint32_t> dropped;  // instances outside the region, with all their faces
+  std::set<uint32_t> whole;  // instances inside the region whose faces are kept whole
   for (const auto& inst : scene.instances()) {
     GtInstance g;
     g.id = inst.id;
@@ -42,10 +87,9 @@ GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::Aligne
     g.centroid_W = (it != acc.end() && it->second.second > 0)
                        ? Eigen::Vector3f((it->second.first / it->second.second).cast<float>())
                        : Eigen::Vector3f(inst.aabb.center());
-    if (crop && !region.contains(g.centroid_W)) {
-      dropped.insert(inst.id);
-      continue;
-    }
+    if (crop && !region.contains(g.centroid_W)) continue;
+    if (std::find(whole_classes.begin(), whole_classes.end(), g.class_name) != whole_classes.end())
+      whole.insert(g.id);
     gt.instances.push_back(std::move(g));
   }
   gt.mesh.vertices = V;
@@ -54,19 +98,88 @@ GroundTruth ground_truth_from_scene(const sim::Scene& scene, const Eigen::Aligne
   if (gt.mesh.colors.size() != gt.mesh.vertices.size()) gt.mesh.colors.clear();
   gt.mesh.faces.reserve(F.size());
   gt.face_instance.reserve(F.size());
+  if (crop) gt.whole_mesh = gt.mesh;
+  gt.scene_vertex_count = V.size();
+  const bool colored = !gt.mesh.colors.empty();
+  std::vector<ClipVertex> poly;
   for (size_t f = 0; f < F.size(); ++f) {
     const uint32_t id = scene.face_instance()[f];
-    if (crop && (dropped.count(id) || !region.contains(Eigen::Vector3f(
-                                          (V[F[f][0]] + V[F[f][1]] + V[F[f][2]]) / 3.0f)))) {
+    const auto& t = F[f];
+    if (!crop || whole.count(id) ||
+        (region.contains(V[t[0]]) && region.contains(V[t[1]]) && region.contains(V[t[2]]))) {
+      gt.mesh.faces.push_back(t);
+      gt.face_instance.push_back(id);
+      if (crop) gt.whole_mesh.faces.push_back(t);
       continue;
     }
-    gt.mesh.faces.push_back(F[f]);
-    gt.face_instance.push_back(id);
+    gt.whole_mesh.faces.push_back(t);
+    // The part of the face inside the region, as a fan of triangles.
+    poly.clear();
+    for (uint32_t k : t) {
+      const auto& c = colored ? gt.mesh.colors[k] : pipeline::Rgb8{};
+      poly.push_back({V[k], Eigen::Vector3f(c.r, c.g, c.b), int64_t(k)});
+    }
+    poly = clip_to_box(std::move(poly), region);
+    if (poly.size() < 3) continue;
+    std::vector<uint32_t> idx;
+    for (const ClipVertex& v : poly) {
+      if (v.index >= 0) {
+        idx.push_back(uint32_t(v.index));
+        continue;
+      }
+      idx.push_back(uint32_t(gt.mesh.vertices.size()));
+      gt.mesh.vertices.push_back(v.p);
+      if (colored) {
+        auto q = [](float x) { return uint8_t(std::clamp(std::lround(x), 0l, 255l)); };
+        gt.mesh.colors.push_back({q(v.color.x()), q(v.color.y()), q(v.color.z())});
+      }
+    }
+    for (size_t k = 1; k + 1 < idx.size(); ++k) {
+      gt.mesh.faces.push_back({idx[0], idx[k], idx[k + 1]});
+      gt.face_instance.push_back(id);
+    }
   }
   const Eigen::AlignedBox3f box = crop ? region.intersection(scene.bounds()) : scene.bounds();
   gt.bounds.min_W = box.min();
   gt.bounds.max_W = box.max();
   return gt;
+}
+
+Eigen::AlignedBox3f explored_region(const std::string& run_config_yaml,
+                                    const Eigen::AlignedBox3f& scene_bounds) {
+  // A box from {min: [x, y, z], max: [x, y, z]}; empty when absent or malformed (the recorder
+  // validated what it logged; an unset box is written inverted).
+  auto box_of = [](const YAML::Node& n) {
+    Eigen::AlignedBox3f b;  // empty
+    if (!n || !n.IsMap() || !n["min"] || !n["max"] || !n["min"].IsSequence() ||
+        !n["max"].IsSequence() || n["min"].size() != 3 || n["max"].size() != 3)
+      return b;
+    Eigen::AlignedBox3f r;
+    for (int k = 0; k < 3; ++k) {
+      r.min()[k] = n["min"][k].as<float>();
+      r.max()[k] = n["max"][k].as<float>();
+    }
+    return r.isEmpty() || !r.min().allFinite() || !r.max().allFinite() ? b : r;
+  };
+  Eigen::AlignedBox3f region = scene_bounds;
+  // A box that misses the scene altogether is the region itself (nothing of the scene in it).
+  auto within = [&](const Eigen::AlignedBox3f& b) {
+    const Eigen::AlignedBox3f both = region.intersection(b);
+    region = both.isEmpty() ? b : both;
+  };
+  try {
+    const YAML::Node root = YAML::Load(run_config_yaml);
+    if (root.IsMap()) {
+      if (const auto b = box_of(root["bounds"]); !b.isEmpty()) within(b);
+      const YAML::Node p = root["pipeline"];
+      if (p && p.IsMap() && p["background"] && p["background"].IsMap()) {
+        if (const auto b = box_of(p["background"]["bounds"]); !b.isEmpty()) within(b);
+      }
+    }
+  } catch (const YAML::Exception&) {
+    // Not a run configuration (an imported log's source description): the scene's bounds.
+  }
+  return region;
 }
 
 Result<std::string> file_sha256(const std::string& path) {
@@ -152,11 +265,12 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   ec.d_bg_m = pconfig->planner.d_bg;
   ec.d_obj_m = pconfig->planner.d_obj;
   ec.threads = 1;  // deterministic and fair on a shared machine
+  // The region the run explored: the ground truth is cropped to it, the explored volume counted
+  // in it (the map's own bounds reach two voxels beyond it).
+  const Eigen::AlignedBox3f bounds = explored_region(info.config_yaml(), scene->bounds());
   auto evaluator =
-      Evaluator::create(ground_truth_from_scene(*scene, pconfig->background.bounds), ec);
+      Evaluator::create(ground_truth_from_scene(*scene, bounds, pconfig->classes_of_interest), ec);
   if (!evaluator) return evaluator.status();
-  const Eigen::AlignedBox3f bounds =
-      pconfig->background.bounds.isEmpty() ? scene->bounds() : pconfig->background.bounds;
 
   RunMetrics m;
   m.run.scene = info.scene_name();

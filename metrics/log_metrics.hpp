@@ -4,6 +4,7 @@
 // sample is evaluated against the ground-truth scene (metrics/evaluation.hpp).
 
 #include <string>
+#include <vector>
 
 #include "common/result.hpp"
 #include "metrics/evaluation.hpp"
@@ -15,10 +16,21 @@ namespace semexp::metrics {
 
 // The scene as ground truth: faces with their instance, instances with their class, the
 // area-weighted centroid of each instance's faces, and the scene's bounds. A `region` (the
-// flight's bounds) that does not hold the whole scene crops it: only faces and instances whose
-// centroid lies inside are ground truth, and explored-volume shares are of the region.
+// flight's bounds) that does not hold the whole scene crops it:
+// - instances whose centroid lies outside it are no ground-truth instances (no object to find);
+// - every face is clipped to the region (the part inside, cut on the region's faces), except
+//   the faces of the instances of `whole_classes` inside it: an object to find is whole;
+// - `whole_mesh` keeps the whole scene, which accuracy is measured against;
+// - explored-volume shares are of the region (within the scene's bounds).
 GroundTruth ground_truth_from_scene(const sim::Scene& scene,
-                                    const Eigen::AlignedBox3f& region = Eigen::AlignedBox3f());
+                                    const Eigen::AlignedBox3f& region = Eigen::AlignedBox3f(),
+                                    const std::vector<std::string>& whole_classes = {});
+
+// The region a run explored, from its logged run configuration: its `bounds`, else the scene's
+// bounds; within `pipeline.background.bounds` when the run gave those; within the scene's
+// bounds. Metrics are of this region.
+Eigen::AlignedBox3f explored_region(const std::string& run_config_yaml,
+                                    const Eigen::AlignedBox3f& scene_bounds);
 
 struct LogMetricsOptions {
   std::string gt_scene;   // empty: the scene the log names

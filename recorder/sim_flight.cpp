@@ -112,6 +112,10 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
                      v(region.min()) + " to " + v(region.max()) +
                      (rc.bounds.isEmpty() ? " (the scene's bounds)" : " (bounds)"));
   }
+  // The explored volume shown is of the region, as `semexp metrics` counts it.
+  Eigen::AlignedBox3f explored = region.intersection(scene->bounds());
+  if (!pc.background.bounds.isEmpty() && !explored.intersection(pc.background.bounds).isEmpty())
+    explored = explored.intersection(pc.background.bounds);
   if (pc.background.bounds.isEmpty()) {
     // Grown by two voxels: the map updates only voxels whose centre lies inside its bounds, and
     // the voxels holding the surfaces on the region's faces (the floor at its bottom, the outer
@@ -166,7 +170,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
     result.message = std::move(message);
     // The progress is sampled once a simulated second; the result reports the end itself.
     prog.sim_time_s = double(t_ns) / 1e9;
-    prog.explored_volume_m3 = rec.pipeline().background().explored_volume(pc.background.bounds);
+    prog.explored_volume_m3 = rec.pipeline().background().explored_volume(explored);
     prog.objects = rec.pipeline().objects().objects().size();
     result.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -196,7 +200,6 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   const uint64_t step_ns = uint64_t(std::llround(1e9 / double(rc.mav.rate_hz)));
   const uint64_t frame_ns = uint64_t(std::llround(1e9 / rc.camera_rate_hz));
   const uint64_t max_ns = uint64_t(std::llround(rc.max_time * 1e9));
-  const Eigen::AlignedBox3f bounds = pc.background.bounds;
   uint64_t t_ns = 0, next_frame_ns = 0, next_progress_ns = 0;
   bool need_plan = true;
   while (true) {
@@ -233,7 +236,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
     }
     if (t_ns >= next_progress_ns) {
       prog.sim_time_s = double(t_ns) / 1e9;
-      prog.explored_volume_m3 = rec.pipeline().background().explored_volume(bounds);
+      prog.explored_volume_m3 = rec.pipeline().background().explored_volume(explored);
       prog.objects = rec.pipeline().objects().objects().size();
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

@@ -120,6 +120,27 @@ TEST(CliExport, GlbIsYUpAndReadsBackUpright) {
   }
 }
 
+// A flight within configured bounds is measured in them: its explored volume was once counted
+// in the map's bounds (two voxels wider) and its share taken of the scene's box, so a small
+// region reported more explored volume than it holds.
+TEST(CliMetrics, ExploredVolumeIsOfTheRegion) {
+  const fs::path dir = scratch();
+  const fs::path config = dir / "region.yaml", log = dir / "run.mcap";
+  std::ofstream(config) << "bounds:\n  min: [-0.6, -3.0, 0.5]\n  max: [1.4, -1.0, 2.2]\n";
+  const CliRun rec = semexp(
+      {"record", "--quiet", "--config", config.string(), "--max-time", "6", "-o", log.string()},
+      dir);
+  ASSERT_EQ(rec.code, 0) << rec.err;
+  const CliRun r = semexp({"metrics", log.string(), "--json"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const double region_m3 = 2.0 * 2.0 * 1.7;
+  const double v = j["explored_volume_m3"].get<double>();
+  EXPECT_GT(v, 1.0);
+  EXPECT_LE(v, region_m3);
+  EXPECT_NEAR(j["explored_volume_share"].get<double>(), v / region_m3, 1e-4);
+}
+
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
   const fs::path dir = scratch();
   const fs::path log = record_short_flight(dir);
