@@ -151,9 +151,9 @@ std::vector<std::pair<std::string, double>> SnapshotMetrics::values() const {
       {"observed_obj_within_d_obj", observed_obj_within_d_obj},
       {"explored_volume_share", explored_volume_share},
       {"objects_found_count", objects_found_count},
-      {"accuracy_bg_all_m", accuracy_bg_all_m},
+      {"accuracy_bg_inlier_m", accuracy_bg_inlier_m},
       {"accuracy_bg_inlier_share", accuracy_bg_inlier_share},
-      {"accuracy_obj_all_m", accuracy_obj_all_m},
+      {"accuracy_obj_inlier_m", accuracy_obj_inlier_m},
       {"accuracy_obj_inlier_share", accuracy_obj_inlier_share},
       {"completeness_bg_samples", completeness_bg_samples},
       {"completeness_obj_samples", completeness_obj_samples},
@@ -304,8 +304,8 @@ Result<SnapshotMetrics> Evaluator::evaluate(
   {
     const auto d = m.full->distances(bg.vertices, c.threads);
     const AccuracyStats a = accuracy_stats(d, c.inlier_threshold_m);
-    out.accuracy_bg_m = a.rmse_inlier_m;
-    out.accuracy_bg_all_m = a.rmse_all_m;
+    out.accuracy_bg_m = a.rmse_all_m;
+    out.accuracy_bg_inlier_m = a.rmse_inlier_m;
     out.accuracy_bg_inlier_share = a.inlier_share;
   }
   const PointGrid bg_grid(bg.vertices, float(c.completeness_radius_m));
@@ -374,8 +374,8 @@ Result<SnapshotMetrics> Evaluator::evaluate(
         observed_share(r ? &r->mesh : nullptr, g.samples.points_W, c.d_obj_m, &o_hits) && o_known;
   }
   const AccuracyStats a = accuracy_stats(obj_d, c.inlier_threshold_m);
-  out.accuracy_obj_m = a.rmse_inlier_m;
-  out.accuracy_obj_all_m = a.rmse_all_m;
+  out.accuracy_obj_m = a.rmse_all_m;
+  out.accuracy_obj_inlier_m = a.rmse_inlier_m;
   out.accuracy_obj_inlier_share = a.inlier_share;
   out.completeness_obj = share(v_hits, v_total);
   out.completeness_obj_samples = share(s_hits, s_total);

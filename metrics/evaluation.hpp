@@ -11,8 +11,9 @@
 // - Accuracy, background: RMSE over the vertices of the reconstructed background mesh of the
 //   distance to the closest point of the WHOLE GT surface (the occupancy map reconstructs
 //   everything it sees; a background vertex on a chair is correct). Reported over all
-//   vertices (`accuracy_bg_all_m`) and, as the paper's evaluation did, over the vertices within
-//   `inlier_threshold_m` (`accuracy_bg_m`, with `accuracy_bg_inlier_share`).
+//   vertices (`accuracy_bg_m`, the paper's "root-mean-square error") and, as a robust variant,
+//   over the vertices within `inlier_threshold_m` (`accuracy_bg_inlier_m`, with
+//   `accuracy_bg_inlier_share`).
 // - Accuracy, objects: the same over the vertices of the reconstructed objects matched to a GT
 //   object (see objects found), each against ITS matched GT object's faces; unmatched
 //   reconstructed objects do not count (their number is reported).
@@ -32,8 +33,9 @@
 //   reconstructed vertices within `observed_radius_m` of the sample (background mesh for
 //   background samples, the matched object's mesh for object samples); +inf (not observed)
 //   when there is none. Or given by a callback (the map's own query).
-// - Explored volume: given by the caller (free plus occupied volume inside the scene bounds,
-//   from the map), reported as m^3 and as a share of the bounds' volume.
+// - Explored volume: given by the caller (free plus occupied volume inside the region explored:
+//   the scene's bounds, or the flight's configured bounds), as m^3 and as a share of the
+//   GroundTruth's bounds' volume.
 //
 // A metric with nothing to average (no vertices, no GT objects) is NaN (JSON null).
 
@@ -57,7 +59,7 @@ enum class BackgroundFaces { kNonObject, kAll };
 
 struct EvaluationConfig {
   std::vector<std::string> classes_of_interest = {"chair"};  // paper: chairs
-  double inlier_threshold_m = 0.05;     // accuracy excluding distances beyond this (paper)
+  double inlier_threshold_m = 0.05;     // the inlier variant excludes distances beyond this
   double completeness_radius_m = 0.05;  // paper: 5 cm
   double match_distance_m = 0.5;        // centroid distance for objects found
   double d_bg_m = 3.0;                  // paper Table I
@@ -128,11 +130,11 @@ struct SnapshotMetrics {
   double objects_found = kNaN;  // share 0..1
   double objects_found_count = 0;
   double objects_total = 0;
-  double accuracy_bg_m = kNaN;  // inlier RMSE (paper)
-  double accuracy_bg_all_m = kNaN;
+  double accuracy_bg_m = kNaN;         // RMSE over every vertex (paper)
+  double accuracy_bg_inlier_m = kNaN;  // RMSE over the vertices within the inlier threshold
   double accuracy_bg_inlier_share = kNaN;
   double accuracy_obj_m = kNaN;
-  double accuracy_obj_all_m = kNaN;
+  double accuracy_obj_inlier_m = kNaN;
   double accuracy_obj_inlier_share = kNaN;
   double completeness_bg = kNaN;  // GT vertices (paper)
   double completeness_obj = kNaN;

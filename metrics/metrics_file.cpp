@@ -120,9 +120,21 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
   if (!root.is_object()) return bad(name, "not a JSON object");
   const auto schema = root.find("schema");
   if (schema == root.end() || !schema->is_string()) return bad(name, "schema is missing");
-  if (schema->get<std::string>() != kMetricsSchema) {
-    return bad(name, "schema \"" + schema->get<std::string>() + "\" is not " + kMetricsSchema);
+  const bool v1 = schema->get<std::string>() == kMetricsSchemaV1;
+  if (schema->get<std::string>() != kMetricsSchema && !v1) {
+    return bad(name, "schema \"" + schema->get<std::string>() + "\" is not " + kMetricsSchema +
+                         " (or " + kMetricsSchemaV1 + ")");
   }
+  // Version 1's names of the accuracy metrics, as version 2 names them.
+  auto current = [v1](const std::string& key) -> std::string {
+    if (!v1) return key;
+    for (const char* part : {"bg", "obj"}) {
+      const std::string p = part;
+      if (key == "accuracy_" + p + "_m") return "accuracy_" + p + "_inlier_m";
+      if (key == "accuracy_" + p + "_all_m") return "accuracy_" + p + "_m";
+    }
+    return key;
+  };
   RunMetrics m;
   const auto run = root.find("run");
   if (run == root.end() || !run->is_object()) return bad(name, "run is missing or not an object");
@@ -157,10 +169,12 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
     auto v = read_number(it.value(), name, "final." + it.key());
     if (!v) return v.status();
     if (auto why = value_problem(it.key(), *v)) return bad(name, "final." + it.key() + " " + *why);
-    m.final_values.emplace_back(it.key(), *v);
+    m.final_values.emplace_back(current(it.key()), *v);
   }
   for (const char* key : kRequiredFinalKeys) {
-    if (!fin->contains(key)) return bad(name, std::string("final.") + key + " is missing");
+    if (std::none_of(m.final_values.begin(), m.final_values.end(),
+                     [&](const auto& kv) { return kv.first == key; }))
+      return bad(name, std::string("final.") + key + " is missing");
   }
 
   const auto series = root.find("series");
@@ -183,7 +197,7 @@ Result<RunMetrics> parse_metrics_json(std::string_view text, const std::string& 
     if (it.key() == "time_s") {
       m.series.time_s = std::move(values);
     } else {
-      m.series.values[it.key()] = std::move(values);
+      m.series.values[current(it.key())] = std::move(values);
     }
   }
   for (size_t k = 0; k < m.series.time_s.size(); ++k) {

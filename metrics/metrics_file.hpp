@@ -1,11 +1,11 @@
 #pragma once
 // metrics.json: the per-run metrics file the `metrics` verb writes and the `report` verb reads.
 //
-// Schema "semexp.metrics/1" (one JSON object; numbers in SI units: metres, m^3, seconds;
+// Schema "semexp.metrics/2" (one JSON object; numbers in SI units: metres, m^3, seconds;
 // shares in 0..1; NaN, i.e. undefined, is written as null):
 //
 //   {
-//     "schema": "semexp.metrics/1",
+//     "schema": "semexp.metrics/2",
 //     "run": {
 //       "scene": "aws_small_house",        // scene name as the log names it
 //       "method": "semantic",              // "semantic", "classic", or another label
@@ -22,7 +22,7 @@
 //       "explored_volume_m3": 123.4,        // required keys: these nine ...
 //       "objects_found": 0.8,               //   share of GT objects of interest found
 //       "objects_total": 5,                 //   GT objects of interest
-//       "accuracy_bg_m": 0.012,             //   inlier RMSE (distances <= 0.05 m)
+//       "accuracy_bg_m": 0.012,             //   RMSE over every reconstructed vertex
 //       "accuracy_obj_m": 0.006,
 //       "completeness_bg": 0.71,            //   share of GT vertices within 0.05 m
 //       "completeness_obj": 0.9,
@@ -36,6 +36,9 @@
 //       ...
 //     }
 //   }
+//
+// Version 1 files are read too: their accuracy_*_m was the RMSE of the distances <= 0.05 m
+// (now accuracy_*_inlier_m) and their accuracy_*_all_m the RMSE of all (now accuracy_*_m).
 
 #include <cstdint>
 #include <filesystem>
@@ -51,7 +54,8 @@
 
 namespace semexp::metrics {
 
-inline constexpr const char* kMetricsSchema = "semexp.metrics/1";
+inline constexpr const char* kMetricsSchema = "semexp.metrics/2";
+inline constexpr const char* kMetricsSchemaV1 = "semexp.metrics/1";
 
 // The nine final keys every metrics.json has (the `--json` output of the metrics verb).
 inline constexpr const char* kRequiredFinalKeys[] = {

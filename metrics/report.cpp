@@ -28,8 +28,8 @@ struct Figure {
 constexpr Figure kFigures[] = {
     {"explored_volume_m3", "Explored volume", "m\u00b3", 1.0, false},
     {"objects_found", "Objects found", "%", 100.0, true},
-    {"accuracy_bg_m", "Background accuracy (RMSE, distances \u2264 5 cm)", "cm", 100.0, false},
-    {"accuracy_obj_m", "Object accuracy (RMSE, distances \u2264 5 cm)", "cm", 100.0, false},
+    {"accuracy_bg_m", "Background accuracy (RMSE)", "cm", 100.0, false},
+    {"accuracy_obj_m", "Object accuracy (RMSE)", "cm", 100.0, false},
     {"completeness_bg", "Background completeness (GT vertices within 5 cm)", "%", 100.0, true},
     {"completeness_obj", "Object completeness (GT vertices within 5 cm)", "%", 100.0, true},
     {"observed_bg_within_d_bg", "Background observed from at most d_bg", "%", 100.0, true},

@@ -68,7 +68,7 @@ TEST(Evaluation, SquareOffsetOneCentimetre) {
   auto m = ev->evaluate(rec);
   ASSERT_TRUE(m) << m.status().message();
   EXPECT_NEAR(m->accuracy_bg_m, 0.01, 1e-7);
-  EXPECT_NEAR(m->accuracy_bg_all_m, 0.01, 1e-7);
+  EXPECT_NEAR(m->accuracy_bg_inlier_m, 0.01, 1e-7);
   EXPECT_DOUBLE_EQ(m->accuracy_bg_inlier_share, 1.0);
   EXPECT_NEAR(m->accuracy_obj_m, 0.01, 1e-7);
   EXPECT_DOUBLE_EQ(m->completeness_bg, 1.0);
@@ -90,8 +90,8 @@ TEST(Evaluation, SquareOffsetSixCentimetres) {
   rec.objects.push_back({1, "chair", {2.5f, 0.5f, 0.0f}, square(20, 0.06f, 2.0f)});
   auto m = ev->evaluate(rec);
   ASSERT_TRUE(m);
-  EXPECT_NEAR(m->accuracy_bg_all_m, 0.06, 1e-7);
-  EXPECT_TRUE(std::isnan(m->accuracy_bg_m));  // no inliers
+  EXPECT_NEAR(m->accuracy_bg_m, 0.06, 1e-7);         // the paper's RMSE, over every vertex
+  EXPECT_TRUE(std::isnan(m->accuracy_bg_inlier_m));  // no inliers
   EXPECT_DOUBLE_EQ(m->accuracy_bg_inlier_share, 0.0);
   EXPECT_DOUBLE_EQ(m->completeness_bg, 0.0);
   EXPECT_DOUBLE_EQ(m->completeness_obj, 0.0);

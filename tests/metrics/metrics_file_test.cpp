@@ -42,7 +42,29 @@ TEST(MetricsFile, RoundTrip) {
   EXPECT_EQ(back->series.values.at("objects_found"), (std::vector<double>{0.0, 0.25}));
   EXPECT_EQ(to_metrics_json(*back), text);
   EXPECT_NE(text.find("\"accuracy_bg_m\": null"), std::string::npos);
-  EXPECT_NE(text.find("\"schema\": \"semexp.metrics/1\""), std::string::npos);
+  EXPECT_NE(text.find("\"schema\": \"semexp.metrics/2\""), std::string::npos);
+}
+
+// Version 1 named the inlier RMSE accuracy_*_m and the RMSE of all accuracy_*_all_m.
+TEST(MetricsFile, ReadsVersionOneUnderTodaysNames) {
+  RunMetrics m = sample_run();
+  std::string text = to_metrics_json(m);
+  auto replace_all = [&](const std::string& from, const std::string& to) {
+    for (size_t at = 0; (at = text.find(from, at)) != std::string::npos; at += to.size())
+      text.replace(at, from.size(), to);
+  };
+  replace_all("semexp.metrics/2", "semexp.metrics/1");
+  replace_all("\"accuracy_obj_m\"", "\"accuracy_obj_all_m\"");
+  ASSERT_NE(text.find("\"accuracy_obj_all_m\": 0.5"), std::string::npos) << text;
+  text.replace(text.find("\"accuracy_obj_all_m\": 0.5"), 0, "\"accuracy_obj_m\": 0.25, ");
+  replace_all("\"accuracy_bg_m\": null", "\"accuracy_bg_m\": null, \"accuracy_bg_all_m\": 0.125");
+  auto back = parse_metrics_json(text, "old.json");
+  ASSERT_TRUE(back) << back.status().message();
+  EXPECT_DOUBLE_EQ(back->final_value("accuracy_obj_m"), 0.5);
+  EXPECT_DOUBLE_EQ(back->final_value("accuracy_obj_inlier_m"), 0.25);
+  EXPECT_TRUE(std::isnan(back->final_value("accuracy_obj_all_m")));
+  EXPECT_DOUBLE_EQ(back->final_value("accuracy_bg_m"), 0.125);
+  EXPECT_TRUE(std::isnan(back->final_value("accuracy_bg_inlier_m")));
 }
 
 TEST(MetricsFile, FromSnapshots) {
@@ -82,7 +104,7 @@ TEST(MetricsFile, RejectsBadInputNamingTheKey) {
   };
   expect_error("{", "x.json: not valid JSON");
   expect_error("[]", "not a JSON object");
-  expect_error(R"({"schema":"semexp.metrics/9"})", "is not semexp.metrics/1");
+  expect_error(R"({"schema":"semexp.metrics/9"})", "is not semexp.metrics/2 (or semexp.metrics/1)");
   // Each case replaces the first `from` in a good file with `to`.
   struct Case {
     std::string from, to, what;
