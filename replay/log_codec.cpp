@@ -143,6 +143,29 @@ Status ScheduleWriter::write_calibration(uint64_t time_ns, const pipeline::Pinho
 Status ScheduleWriter::write_frame(uint64_t time_ns, const pipeline::FrameInput& input,
                                    const Eigen::Isometry3f& T_WB,
                                    const std::vector<uint32_t>& gt_instance_ids) {
+  if (Status s = write_images(time_ns, input, gt_instance_ids); !s) return s;
+  // world -> camera is the pipeline's pose input; world -> body and body -> camera are for
+  // viewers that follow the MAV.
+  const Eigen::Isometry3f& T_WC = input.frame.T_WC;
+  auto tf = log::make_frame_transform(time_ns, log::kFrameWorld, log::kFrameCamera,
+                                      vec(T_WC.translation()), quat(T_WC.linear()));
+  if (Status s = w_.write(log::kTopicTf, time_ns, tf); !s) return s;
+  auto pose = log::make_pose_in_frame(time_ns, log::kFrameWorld, vec(T_WB.translation()),
+                                      quat(T_WB.linear()));
+  return w_.write(log::kTopicMavPose, time_ns, pose);
+}
+
+Status ScheduleWriter::write_logged_frame(uint64_t time_ns, const pipeline::FrameInput& input,
+                                          const foxglove::FrameTransform& T_WC,
+                                          const std::optional<foxglove::PoseInFrame>& T_WB) {
+  if (Status s = write_images(time_ns, input, {}); !s) return s;
+  if (Status s = w_.write(log::kTopicTf, time_ns, T_WC); !s) return s;
+  if (T_WB) return w_.write(log::kTopicMavPose, time_ns, *T_WB);
+  return Status::ok();
+}
+
+Status ScheduleWriter::write_images(uint64_t time_ns, const pipeline::FrameInput& input,
+                                    const std::vector<uint32_t>& gt_instance_ids) {
   const auto& f = input.frame;
   if (Status s = write_calibration(time_ns, f.camera); !s) return s;
   const uint32_t w = uint32_t(f.camera.width), h = uint32_t(f.camera.height);
@@ -182,20 +205,8 @@ Status ScheduleWriter::write_frame(uint64_t time_ns, const pipeline::FrameInput&
       box->set_x1(st.x1);
       box->set_y1(st.y1);
     }
-    if (Status s = w_.write(log::kTopicSegmentation, time_ns, seg); !s) return s;
+    return w_.write(log::kTopicSegmentation, time_ns, seg);
   }
-  {
-    // world -> camera is the pipeline's pose input; world -> body and body -> camera are for
-    // viewers that follow the MAV.
-    const Eigen::Isometry3f& T_WC = f.T_WC;
-    auto tf = log::make_frame_transform(time_ns, log::kFrameWorld, log::kFrameCamera,
-                                        vec(T_WC.translation()), quat(T_WC.linear()));
-    if (Status s = w_.write(log::kTopicTf, time_ns, tf); !s) return s;
-    auto pose = log::make_pose_in_frame(time_ns, log::kFrameWorld, vec(T_WB.translation()),
-                                        quat(T_WB.linear()));
-    if (Status s = w_.write(log::kTopicMavPose, time_ns, pose); !s) return s;
-  }
-  return Status::ok();
 }
 
 semexp::MapDelta::Kind delta_kind(const pipeline::MapDeltaOutput& d) {
@@ -379,6 +390,7 @@ struct Group {
   std::optional<foxglove::RawImage> rgb, depth;
   std::optional<semexp::Segmentation> segmentation;
   std::optional<foxglove::FrameTransform> T_WC;
+  std::optional<foxglove::PoseInFrame> T_WB;
   std::vector<semexp::MapDelta> deltas;
   std::optional<semexp::Plan> plan;
 };
@@ -493,6 +505,8 @@ Status ScheduleReader::read(uint64_t until_ns,
           return false;
         }
         call.frame = std::move(*in);
+        call.T_WC = group.T_WC;
+        call.T_WB = group.T_WB;
       }
       for (semexp::MapDelta& d : group.deltas) {
         if (!takes(e, d)) continue;
@@ -527,6 +541,7 @@ Status ScheduleReader::read(uint64_t until_ns,
                    std::string(log::kTopicCameraDepth),
                    std::string(log::kTopicSegmentation),
                    std::string(log::kTopicTf),
+                   std::string(log::kTopicMavPose),
                    std::string(log::kTopicPipelineEvents),
                    std::string(log::kTopicPlan)};
   if (with_deltas_) {
@@ -584,6 +599,10 @@ Status ScheduleReader::read(uint64_t until_ns,
       if (m->parent_frame_id() == log::kFrameWorld && m->child_frame_id() == log::kFrameCamera) {
         group.T_WC = std::move(*m);
       }
+    } else if (topic == log::kTopicMavPose) {
+      auto m = r.decode<foxglove::PoseInFrame>(view);
+      if (!m) return bad(m.status());
+      group.T_WB = std::move(*m);
     } else if (topic == log::kTopicPipelineEvents) {
       auto m = r.decode<semexp::PipelineEvent>(view);
       if (!m) return bad(m.status());

@@ -23,6 +23,8 @@
 #include <vector>
 
 #include "common/result.hpp"
+#include "foxglove/FrameTransform.pb.h"
+#include "foxglove/PoseInFrame.pb.h"
 #include "log/log_reader.hpp"
 #include "log/log_writer.hpp"
 #include "pipeline/pipeline.hpp"
@@ -63,6 +65,13 @@ class ScheduleWriter {
   Status write_frame(uint64_t time_ns, const pipeline::FrameInput& input,
                      const Eigen::Isometry3f& T_WB,
                      const std::vector<uint32_t>& gt_instance_ids = {});
+  // One frame's inputs as another log holds them: its /tf world -> camera and its /mav/pose
+  // (when it has one) are written as they are. A pose re-derived from the float matrix the
+  // pipeline used differs from the logged one in the last bits, and the new log would then not
+  // replay as it was computed.
+  Status write_logged_frame(uint64_t time_ns, const pipeline::FrameInput& input,
+                            const foxglove::FrameTransform& T_WC,
+                            const std::optional<foxglove::PoseInFrame>& T_WB);
   Status write_initialise(uint64_t time_ns, const Eigen::Vector3f& start_W,
                           const pipeline::IntegrateOutput& out, const CallTimings& timings);
   Status write_integrate(uint64_t time_ns, const pipeline::FrameInput& input,
@@ -78,6 +87,8 @@ class ScheduleWriter {
   uint64_t events_written() const { return sequence_; }
 
  private:
+  Status write_images(uint64_t time_ns, const pipeline::FrameInput& input,
+                      const std::vector<uint32_t>& gt_instance_ids);
   Status write_deltas(uint64_t time_ns, uint64_t frame_index, const pipeline::IntegrateOutput& out);
   semexp::PipelineEvent event(semexp::PipelineEvent::Call call, const CallTimings& timings);
 
@@ -103,6 +114,9 @@ struct LoggedCall {
   std::optional<pipeline::FrameInput> frame;  // CALL_INTEGRATE
   std::vector<semexp::MapDelta> deltas;       // as logged, in log order
   std::optional<semexp::Plan> plan;           // CALL_PLAN
+  // CALL_INTEGRATE: the frame's /tf world -> camera and /mav/pose messages, as logged.
+  std::optional<foxglove::FrameTransform> T_WC;
+  std::optional<foxglove::PoseInFrame> T_WB;
 };
 
 // Reads a log's calls in order, grouping the messages of each log time. Frames are decoded only

@@ -399,7 +399,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
           return false;
         }
         if (out) {
-          if (Status w = out->write_frame(call.time_ns, in, Eigen::Isometry3f(in.frame.T_WC)); !w) {
+          if (Status w = out->write_logged_frame(call.time_ns, in, *call.T_WC, call.T_WB); !w) {
             failure = w;
             return false;
           }

@@ -229,6 +229,41 @@ TEST(RecordReplay, MissingLoggedOutputsAreDivergences) {
   fs::remove_all(dir);
 }
 
+// A replay's own log replays as it was computed: its poses are the logged ones, bit for bit
+// (re-derived from the float matrix, /tf differed in the last bits and the log diverged from
+// itself; /mav/pose held the camera's pose instead of the body's).
+TEST(RecordReplay, AReplaysLogVerifies) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(3.0), dir / "a.mcap").is_ok());
+  replay::ReplayOptions ro;
+  ro.output = (dir / "b.mcap").string();
+  auto rep = replay::replay_log((dir / "a.mcap").string(), ro);
+  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
+  replay::ReplayOptions verify;
+  verify.verify = true;
+  auto again = replay::replay_log((dir / "b.mcap").string(), verify);
+  ASSERT_TRUE(again.is_ok()) << again.status().message();
+  EXPECT_FALSE(again->divergence) << again->divergence->describe();
+  auto poses = [](const fs::path& p) {
+    std::vector<std::string> out;
+    auto r = mcap::Reader::open(p.string());
+    EXPECT_TRUE(r.is_ok());
+    mcap::Reader::ReadOptions o;
+    o.topics = {std::string(log::kTopicTf), std::string(log::kTopicMavPose)};
+    EXPECT_TRUE(r->read_messages(o, [&](const mcap::MessageView& v) {
+                   out.emplace_back(
+                       v.channel->topic + ":" +
+                       std::string(reinterpret_cast<const char*>(v.data.data()), v.data.size()));
+                   return true;
+                 }).is_ok());
+    return out;
+  };
+  const auto pa = poses(dir / "a.mcap"), pb = poses(dir / "b.mcap");
+  EXPECT_GT(pa.size(), 10u);
+  EXPECT_EQ(pa, pb);
+  fs::remove_all(dir);
+}
+
 // A stop request (SIGINT, SIGTERM in the CLI) ends the replay after the current call, with the
 // what-if log closed whole.
 TEST(RecordReplay, StopRequestClosesTheWhatIfLog) {
