@@ -91,18 +91,37 @@ StepResult Mav::step(float dt, const Camera* world) {
     // t = 2 v sin(theta / 2) / a_max, cutting the corner by about v t / 4, so
     // v <= sqrt(2 a_max pass_radius / sin(theta / 2)); half of that radius is kept as margin for
     // the approach, which still brakes when the waypoint is passed.
+    // It is also no more than what still lets the MAV stop at the last waypoint, over the
+    // segments after it: a short last segment after a fast straight one was once overshot into
+    // the wall behind the goal.
+    // Braking is planned at 3/4 of a_max: the rest is the margin for the velocity lagging the
+    // profile by a step and for turning onto a segment while braking on it.
+    const float a_brake = 0.75f * c.a_max;
+    auto corner = [&](const Eigen::Vector3f& in, const Eigen::Vector3f& out) {
+      const float a = in.norm(), b = out.norm();
+      if (a <= 1e-6f || b <= 1e-6f) return 0.0f;
+      const float cos_theta = std::clamp(in.dot(out) / (a * b), -1.0f, 1.0f);
+      const float sin_half = std::sqrt(0.5f * (1.0f - cos_theta));
+      return sin_half < 1e-6f ? c.v_max
+                              : std::min(c.v_max, std::sqrt(c.a_max * c.pass_radius / sin_half));
+    };
+    auto reachable = [&](float v_end, const Eigen::Vector3f& segment) {
+      return std::sqrt(v_end * v_end + 2.0f * a_brake * segment.norm());
+    };
     float v_at = 0.0f;
     if (next_ + 1 < path_.size()) {
-      const Eigen::Vector3f out = path_[next_ + 1].position - wp.position;
-      if (dist > 1e-6f && out.norm() > 1e-6f) {
-        const float cos_theta = std::clamp(to.dot(out) / (dist * out.norm()), -1.0f, 1.0f);
-        const float sin_half = std::sqrt(0.5f * (1.0f - cos_theta));
-        v_at = sin_half < 1e-6f ? c.v_max
-                                : std::min(c.v_max, std::sqrt(c.a_max * c.pass_radius / sin_half));
+      // Backwards from the last waypoint (speed 0): the speed allowed at each one after next_.
+      float v_after = 0.0f;
+      for (size_t i = path_.size() - 2; i > next_; --i) {
+        const Eigen::Vector3f out = path_[i + 1].position - path_[i].position;
+        v_after = std::min(corner(path_[i].position - path_[i - 1].position, out),
+                           reachable(v_after, out));
       }
+      const Eigen::Vector3f out = path_[next_ + 1].position - wp.position;
+      v_at = std::min(corner(to, out), reachable(v_after, out));
     }
     // Braking profile with the remaining distance, and never overshoot within one step.
-    float speed = std::min(c.v_max, std::sqrt(v_at * v_at + 2.0f * c.a_max * dist));
+    float speed = std::min(c.v_max, std::sqrt(v_at * v_at + 2.0f * a_brake * dist));
     if (next_ + 1 == path_.size()) speed = std::min(speed, dist / dt);
     // Speed up gradually (by a_max * dt per step): after a corner the acceleration then goes
     // into turning the velocity onto the new segment rather than into speed along it.

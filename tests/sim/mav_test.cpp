@@ -78,6 +78,29 @@ TEST(Mav, StaysNearThePathAtCorners) {
   EXPECT_LT(worst, 2.0f * c.pass_radius);
 }
 
+TEST(Mav, StopsAtTheGoalAfterAShortLastSegment) {
+  // A fast straight run, then a short, nearly straight last segment: the speed allowed at the
+  // second-to-last waypoint once ignored that the MAV must stop 0.25 m later, and it ran on
+  // past the goal (into the wall behind it, in a room).
+  MavConfig c;
+  for (const std::vector<Eigen::Vector3f>& pts :
+       {std::vector<Eigen::Vector3f>{{0, 0, 1}, {4, 0, 1}, {4.25f, 0.02f, 1}},
+        std::vector<Eigen::Vector3f>{
+            {0, 0, 1}, {4, 0, 1}, {4.1f, 0, 1}, {4.2f, 0.01f, 1}, {4.3f, 0, 1}}}) {
+    Mav mav(c, MavState{pts[0], 0.0f, Eigen::Vector3f::Zero(), 0.0f});
+    std::vector<Waypoint> path;
+    for (size_t k = 1; k < pts.size(); ++k) path.push_back({pts[k], 0.0f});
+    mav.set_path(path);
+    float furthest = 0;
+    for (int steps = 0; steps < 10000 && !mav.path_done(); ++steps) {
+      mav.step(0.01f);
+      furthest = std::max(furthest, mav.state().position.x());
+    }
+    EXPECT_TRUE(mav.path_done());
+    EXPECT_LT(furthest, pts.back().x() + 0.005f) << pts.size() << " points";
+  }
+}
+
 TEST(Mav, TimeMatchesSpeedLimit) {
   MavConfig c;
   Mav mav(c, MavState{});
