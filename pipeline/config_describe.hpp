@@ -73,6 +73,7 @@ void describe(V& v, PlannerConfig& c) {
   v.field("history_max_invalid_share", c.history_max_invalid_share);
   v.field("sampling_bounds", c.sampling_bounds);
   v.field("max_goal_shift", c.max_goal_shift);
+  v.field("shift_within_sampling_bounds", c.shift_within_sampling_bounds);
   v.field("robot_radius", c.robot_radius);
   v.choice("path_mode", c.path_mode,
            std::vector<std::pair<std::string, PathMode>>{

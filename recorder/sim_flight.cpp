@@ -140,7 +140,22 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
     Eigen::AlignedBox3f b = region.intersection(pc.background.bounds);
     b.min().z() = std::max(b.min().z(), rc.flight_z_min);
     b.max().z() = std::min(b.max().z(), rc.flight_z_max);
+    // An empty box means "no bounds" to the planner: flight heights that miss the region
+    // were once ignored altogether.
+    if (b.isEmpty()) {
+      return error(ErrorCode::kInvalidArgument,
+                   "flight_z_min/flight_z_max: [" + std::to_string(rc.flight_z_min) + ", " +
+                       std::to_string(rc.flight_z_max) + "] m misses the region to explore, z " +
+                       std::to_string(region.min().z()) + " to " +
+                       std::to_string(region.max().z()) + " m");
+    }
     pc.planner.sampling_bounds = b;
+  }
+  if (rc.start_position.z() < rc.flight_z_min || rc.start_position.z() > rc.flight_z_max) {
+    return error(ErrorCode::kInvalidArgument,
+                 "start_position: z " + std::to_string(rc.start_position.z()) +
+                     " m is outside flight_z_min/flight_z_max [" + std::to_string(rc.flight_z_min) +
+                     ", " + std::to_string(rc.flight_z_max) + "] m");
   }
   if (Status s = pc.validate(); !s) return s;
   auto log_options = rc.log.writer_options();

@@ -221,7 +221,12 @@ Result<pipeline::PipelineConfig> logged_pipeline_config(const log::LogReader& re
                                            ": the run metadata holds no pipeline configuration "
                                            "(pipeline_config_yaml): it cannot be replayed");
   }
-  return pipeline::parse_pipeline_config(yaml, reader.name() + ": pipeline_config_yaml");
+  // A key the logged configuration does not name is newer than the log: it takes the value
+  // that reproduces what the recording build did.
+  pipeline::PipelineConfig before_keys_existed;
+  before_keys_existed.planner.shift_within_sampling_bounds = false;
+  return pipeline::parse_pipeline_config(yaml, reader.name() + ": pipeline_config_yaml",
+                                         before_keys_existed);
 }
 
 namespace {

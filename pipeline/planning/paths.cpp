@@ -410,7 +410,7 @@ void plan_with_ompl(const PlanningMap& map, const Eigen::Vector3f& start_W,
 
 std::optional<Eigen::Vector3f> shift_to_free(const PlanningMap& map, const Eigen::Vector3f& p_W,
                                              const Eigen::Vector3f& toward_W, float radius,
-                                             float max_shift) {
+                                             float max_shift, const Eigen::AlignedBox3f& bounds) {
   if (map.is_sphere_free(p_W, radius)) return p_W;
   const float step = map.resolution();
   // The 26 directions of a cube's neighbours, normalised, in a fixed order.
@@ -425,7 +425,7 @@ std::optional<Eigen::Vector3f> shift_to_free(const PlanningMap& map, const Eigen
     float best_dist = std::numeric_limits<float>::infinity();
     for (const auto& dir : dirs) {
       const Eigen::Vector3f q = p_W + d * dir;
-      if (!map.sampling_bounds().contains(q) || !map.is_sphere_free(q, radius)) continue;
+      if (!bounds.contains(q) || !map.is_sphere_free(q, radius)) continue;
       const float dist = (q - toward_W).norm();
       if (dist < best_dist) {
         best_dist = dist;
@@ -471,6 +471,7 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
     box = box.intersection(config.sampling_bounds);
     if (box.isEmpty()) box = Eigen::AlignedBox3f(start_W, start_W);
   }
+  const Eigen::AlignedBox3f sampling = box;  // where goals may be shifted to
   box.extend(start_W);
   for (const auto& g : goals_W) box.extend(g);
 
@@ -479,7 +480,7 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
   stats.start_free = map.is_sphere_free(start_W, R);
   Eigen::Vector3f from_W = start_W;  // where OMPL plans from (see plan_paths in paths.hpp)
   if (!stats.start_free) {
-    const auto escape = shift_to_free(map, start_W, start_W, R, 2.0f * R);
+    const auto escape = shift_to_free(map, start_W, start_W, R, 2.0f * R, map.sampling_bounds());
     if (escape && map.is_segment_free(start_W, *escape, 0.5f * R)) {
       from_W = *escape;
       stats.start_escaped = true;
@@ -499,7 +500,9 @@ Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
       c.vertices = {start_W};
       continue;
     }
-    const auto shifted = shift_to_free(map, goals_W[i], start_W, R, config.max_goal_shift);
+    const auto shifted =
+        shift_to_free(map, goals_W[i], start_W, R, config.max_goal_shift,
+                      config.shift_within_sampling_bounds ? sampling : map.sampling_bounds());
     if (shifted) {
       goal_free[i] = true;
       if ((*shifted - goals_W[i]).norm() > 0) ++stats.goals_shifted;

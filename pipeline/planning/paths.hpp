@@ -48,12 +48,12 @@ struct PathStats {
   uint32_t ompl_messages = 0;      // warnings and errors OMPL reported (swallowed)
 };
 
-// The nearest position to p_W (searching shells of radius r, 2r, ... up to max_shift) whose
-// sphere of `radius` is free, preferring among one shell the point closest to `toward_W`;
-// p_W itself when it is free; nullopt when none is found.
+// The nearest position to p_W (searching shells of radius r, 2r, ... up to max_shift) inside
+// `bounds` whose sphere of `radius` is free, preferring among one shell the point closest to
+// `toward_W`; p_W itself when it is free; nullopt when none is found.
 std::optional<Eigen::Vector3f> shift_to_free(const PlanningMap& map, const Eigen::Vector3f& p_W,
                                              const Eigen::Vector3f& toward_W, float radius,
-                                             float max_shift);
+                                             float max_shift, const Eigen::AlignedBox3f& bounds);
 
 // True when spheres of `radius` spaced at most resolution / 2 along every segment are free:
 // the independent re-check of every path (after simplification).
@@ -64,8 +64,9 @@ bool path_is_free(const PlanningMap& map, std::span<const Eigen::Vector3f> verti
 // MAV, or it drifted off its path) is left by the shortest straight move, of at most 2R, to a
 // free position (the segment checked with R / 2: the MAV is there, so its core is clear); the
 // paths then begin with that move. Goals that are not free are first shifted with
-// shift_to_free(max_goal_shift); all paths stay within the sampling bounds (extended to hold
-// the start and the goals). Fails only on bad input (non-finite positions, bad bounds).
+// shift_to_free(max_goal_shift) within the sampling bounds (a goal is not moved out of the
+// flight heights); all paths stay within the sampling bounds (extended to hold the start and
+// the goals). Fails only on bad input (non-finite positions, bad bounds).
 Result<std::vector<CandidatePath>> plan_paths(const PlanningMap& map,
                                               const Eigen::Vector3f& start_W,
                                               std::span<const Eigen::Vector3f> goals_W,

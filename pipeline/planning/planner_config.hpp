@@ -39,6 +39,10 @@ struct PlannerConfig {
   // A candidate not sphere-free is moved to the nearest free position found within this range
   // (m) before planning; failing that, the path ends as close to it as possible.
   float max_goal_shift = 1.0f;
+  // Goals are shifted only to positions inside the sampling bounds (so not out of the flight
+  // heights). false: inside the map's bounds, as logs recorded before this key existed were;
+  // replay reads such a log's configuration with false (replay/replayer.cpp).
+  bool shift_within_sampling_bounds = true;
 
   // IV-D2: paths.
   float robot_radius = 0.125f;  // R (m)

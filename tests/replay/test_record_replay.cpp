@@ -122,7 +122,8 @@ TEST(RecordReplay, SameSeedSameLogAndVerifiedReplay) {
 void copy_log(const fs::path& in, const fs::path& out,
               const std::function<void(const mcap::MessageView&, std::string&)>& edit,
               const std::function<bool(const mcap::MessageView&)>& keep = {},
-              bool reverse_ties = false) {
+              bool reverse_ties = false,
+              const std::function<void(mcap::Metadata&)>& edit_metadata = {}) {
   auto r = mcap::Reader::open(in.string());
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   mcap::WriterOptions wo;
@@ -131,7 +132,10 @@ void copy_log(const fs::path& in, const fs::path& out,
   ASSERT_TRUE(w.is_ok()) << w.status().message();
   auto metadata = r->read_metadata();
   ASSERT_TRUE(metadata.is_ok());
-  for (const auto& md : *metadata) ASSERT_TRUE((*w)->write_metadata(md.name, md.metadata).is_ok());
+  for (auto md : *metadata) {
+    if (edit_metadata) edit_metadata(md);
+    ASSERT_TRUE((*w)->write_metadata(md.name, md.metadata).is_ok());
+  }
   std::map<uint16_t, uint16_t> schema_ids, channel_ids;
   for (const auto& [id, s] : r->schemas()) {
     schema_ids[id] = *(*w)->add_schema(s.name, s.encoding, s.data);
@@ -204,6 +208,34 @@ TEST(RecordReplay, OrderWithinALogTimeIsNotRelied) {
   ASSERT_TRUE(rep.is_ok()) << rep.status().message();
   EXPECT_FALSE(rep->divergence) << rep->divergence->describe();
   EXPECT_GT(rep->plans, 0u);
+  fs::remove_all(dir);
+}
+
+// A key a logged configuration does not name is newer than the log: replay gives it the value
+// that reproduces the recording build (goals were shifted within the map's bounds then).
+TEST(RecordReplay, KeysNewerThanTheLogKeepTheOlderBehaviour) {
+  const fs::path dir = temp_dir();
+  ASSERT_TRUE(record(short_run(1.0), dir / "a.mcap").is_ok());
+  const std::string key = "shift_within_sampling_bounds: true";
+  bool removed = false;
+  copy_log(
+      dir / "a.mcap", dir / "older.mcap", [](const mcap::MessageView&, std::string&) {}, {}, false,
+      [&](mcap::Metadata& md) {
+        if (md.name != log::kMetadataRun) return;
+        std::string& yaml = md.metadata["pipeline_config_yaml"];
+        const size_t at = yaml.find(key);
+        if (at == std::string::npos) return;
+        yaml.erase(yaml.rfind('\n', at) + 1, yaml.find('\n', at) - yaml.rfind('\n', at));
+        removed = true;
+      });
+  ASSERT_TRUE(removed);
+  for (const auto& [file, expected] : {std::pair{"a.mcap", true}, std::pair{"older.mcap", false}}) {
+    auto r = log::LogReader::open((dir / file).string());
+    ASSERT_TRUE(r.is_ok()) << r.status().message();
+    auto c = replay::logged_pipeline_config(*r);
+    ASSERT_TRUE(c.is_ok()) << c.status().message();
+    EXPECT_EQ(c->planner.shift_within_sampling_bounds, expected) << file;
+  }
   fs::remove_all(dir);
 }
 
@@ -512,6 +544,22 @@ TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
   EXPECT_NE(o.status().message().find("outside the region"), std::string::npos)
       << o.status().message();
   EXPECT_FALSE(fs::exists(dir / "outside.mcap"));
+  // Flight heights that miss the region were ignored (goals anywhere), and a start above them
+  // was accepted.
+  auto heights = short_run(1.0);
+  heights.flight_z_min = 5.0f;
+  heights.flight_z_max = 6.0f;
+  auto h = record(heights, dir / "heights.mcap");
+  ASSERT_FALSE(h.is_ok());
+  EXPECT_NE(h.status().message().find("misses the region to explore"), std::string::npos)
+      << h.status().message();
+  auto high = short_run(1.0);
+  high.start_position.z() = high.flight_z_max + 0.3f;
+  auto hi = record(high, dir / "high.mcap");
+  ASSERT_FALSE(hi.is_ok());
+  EXPECT_NE(hi.status().message().find("is outside flight_z_min/flight_z_max"), std::string::npos)
+      << hi.status().message();
+  EXPECT_FALSE(fs::exists(dir / "high.mcap"));
   // A start inside a closed solid, 0.4 m from its faces, once flew a whole run from within it.
   auto inside = short_run(1.0);
   inside.scene = "tests/data/sim/tiny_scene.ply";

@@ -233,11 +233,23 @@ TEST(Paths, ShiftToFreeAndPathIsFree) {
   auto map = walled_room();
   const float R = 0.125f;
   const Eigen::Vector3f inside(1.6f, 2.0f, 1.2f);
-  auto q = shift_to_free(*map, inside, {0.8f, 2.0f, 1.2f}, R, 1.0f);
+  const Eigen::AlignedBox3f all = map->sampling_bounds();
+  auto q = shift_to_free(*map, inside, {0.8f, 2.0f, 1.2f}, R, 1.0f, all);
   ASSERT_TRUE(q.has_value());
   EXPECT_TRUE(map->is_sphere_free(*q, R));
   EXPECT_LE((*q - inside).norm(), 0.6f);  // about the pillar's half width plus the clearance
-  EXPECT_FALSE(shift_to_free(*map, inside, inside, R, 0.05f).has_value());
+  EXPECT_FALSE(shift_to_free(*map, inside, inside, R, 0.05f, all).has_value());
+  // Not out of the bounds given (the flight heights): a goal was once moved below them.
+  Eigen::AlignedBox3f band = all;
+  band.min().z() = 1.0f;
+  band.max().z() = 1.4f;
+  auto b = shift_to_free(*map, inside, {0.8f, 2.0f, 1.2f}, R, 1.0f, band);
+  ASSERT_TRUE(b.has_value());
+  EXPECT_TRUE(band.contains(*b));
+  Eigen::AlignedBox3f beside = all;  // only the pillar's own column: nowhere free
+  beside.min().x() = beside.max().x() = inside.x();
+  beside.min().y() = beside.max().y() = inside.y();
+  EXPECT_FALSE(shift_to_free(*map, inside, inside, R, 1.0f, beside).has_value());
   const std::vector<Eigen::Vector3f> through = {{0.8f, 2.0f, 1.2f}, {2.3f, 2.0f, 1.2f}};
   EXPECT_FALSE(path_is_free(*map, through, R));
   const std::vector<Eigen::Vector3f> around = {{0.8f, 2.0f, 1.2f}, {0.8f, 0.6f, 1.2f}};
