@@ -83,7 +83,7 @@ int run_demo(const DemoArgs& a) {
               static_cast<unsigned long long>(flight->progress.frames),
               static_cast<unsigned long long>(flight->progress.plans), flight->wall_seconds);
   if (flight->end == recorder::FlightEnd::kCollision ||
-      flight->end == recorder::FlightEnd::kError) {
+      flight->end == recorder::FlightEnd::kError || flight->end == recorder::FlightEnd::kStuck) {
     std::cerr << "semexp demo: the flight failed: " << flight->message << "\n";
     return kExitProblems;
   }

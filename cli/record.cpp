@@ -97,6 +97,7 @@ int run_record(const RecordArgs& a) {
       return kExitOk;
     case recorder::FlightEnd::kCollision:
     case recorder::FlightEnd::kError:
+    case recorder::FlightEnd::kStuck:
       return kExitProblems;
   }
   return kExitProblems;

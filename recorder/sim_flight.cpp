@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "recorder/recorder.hpp"
 #include "sim/camera.hpp"
@@ -65,6 +66,8 @@ const char* flight_end_name(FlightEnd e) {
       return "interrupted";
     case FlightEnd::kError:
       return "error";
+    case FlightEnd::kStuck:
+      return "stuck";
   }
   return "unknown";
 }
@@ -217,6 +220,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   const uint64_t max_ns = uint64_t(std::llround(rc.max_time * 1e9));
   uint64_t t_ns = 0, next_frame_ns = 0, next_progress_ns = 0;
   bool need_plan = true;
+  float furthest = 0.0f;  // the MAV's largest distance from its start so far
   while (true) {
     if (options.stop && options.stop->load()) {
       return finish(FlightEnd::kInterrupted, "interrupted", t_ns, mav.state().position);
@@ -240,6 +244,18 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
         need_plan = false;
         if (plan->termination.terminate) {
           const bool timed_out = plan->termination.reason == pipeline::TerminationReason::kMaxTime;
+          // Ending without exploring (there are frontiers left) before the MAV ever left its
+          // start: it was reported as a complete exploration.
+          if (!timed_out && plan->termination.reason != pipeline::TerminationReason::kComplete &&
+              furthest < 2.0f * rc.mav.radius) {
+            char buf[200];
+            std::snprintf(buf, sizeof buf,
+                          "%s before the MAV got %.2f m from its start (at most %.2f m): no "
+                          "path out of the free space seen around it; start farther from surfaces",
+                          pipeline::to_string(plan->termination.reason), 2.0f * rc.mav.radius,
+                          furthest);
+            return finish(FlightEnd::kStuck, buf, t_ns, s.position);
+          }
           return finish(timed_out ? FlightEnd::kMaxTime : FlightEnd::kComplete,
                         timed_out ? "maximum time"
                                   : std::string("exploration complete (") +
@@ -263,6 +279,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
       return finish(FlightEnd::kMaxTime, "maximum time", t_ns, mav.state().position);
     }
     const sim::StepResult step = mav.step(float(step_ns) / 1e9f, camera->get());
+    furthest = std::max(furthest, (step.position - rc.start_position).norm());
     t_ns += step_ns;
     if (step.collision) {
       return finish(FlightEnd::kCollision,

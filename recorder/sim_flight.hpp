@@ -22,6 +22,8 @@ enum class FlightEnd : uint8_t {
   kCollision,    // the body sphere touched the scene: a failure
   kInterrupted,  // SIGINT / SIGTERM: the log is closed and valid
   kError,        // a pipeline call failed: the log holds everything up to it
+  kStuck,        // the planner gave up (no progress, no gain) before the MAV got 2 radii from its
+                 // start: it found no way out of the free space seen around it, a failure
 };
 const char* flight_end_name(FlightEnd e);
 

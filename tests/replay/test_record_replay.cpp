@@ -14,6 +14,7 @@
 #include <fstream>
 
 #include "foxglove/FrameTransform.pb.h"
+#include "foxglove/PoseInFrame.pb.h"
 #include "foxglove/RawImage.pb.h"
 #include "log/log_reader.hpp"
 #include "log/mcap/check.hpp"
@@ -235,6 +236,43 @@ TEST(RecordReplay, KeysNewerThanTheLogKeepTheOlderBehaviour) {
     auto c = replay::logged_pipeline_config(*r);
     ASSERT_TRUE(c.is_ok()) << c.status().message();
     EXPECT_EQ(c->planner.shift_within_sampling_bounds, expected) << file;
+  }
+  fs::remove_all(dir);
+}
+
+// 0.4 m from a wall of the house the MAV could not leave the free space seen around its start;
+// the planner gave up for lack of progress and the run was reported "complete", exit 0. A run
+// the planner ends before the MAV got two radii from its start is "stuck".
+TEST(RecordReplay, EndingWithoutLeavingTheStartIsStuckNotComplete) {
+  const fs::path dir = temp_dir();
+  auto c = short_run(40.0);
+  c.start_position = {0.4f, -5.0f, 1.2f};
+  auto r = record(c, dir / "a.mcap");
+  ASSERT_TRUE(r.is_ok()) << r.status().message();
+  float furthest = 0;
+  auto reader = mcap::Reader::open((dir / "a.mcap").string());
+  ASSERT_TRUE(reader.is_ok());
+  mcap::Reader::ReadOptions o;
+  o.topics = {std::string(log::kTopicMavPose)};
+  ASSERT_TRUE(reader
+                  ->read_messages(
+                      o,
+                      [&](const mcap::MessageView& v) {
+                        foxglove::PoseInFrame p;
+                        EXPECT_TRUE(p.ParseFromArray(v.data.data(), int(v.data.size())));
+                        const auto& q = p.pose().position();
+                        furthest = std::max(
+                            furthest, (Eigen::Vector3f(float(q.x()), float(q.y()), float(q.z())) -
+                                       c.start_position)
+                                          .norm());
+                        return true;
+                      })
+                  .is_ok());
+  if (r->end == recorder::FlightEnd::kComplete || r->end == recorder::FlightEnd::kMaxTime) {
+    EXPECT_GE(furthest, 2.0f * c.mav.radius) << r->message;
+  } else {
+    EXPECT_EQ(r->end, recorder::FlightEnd::kStuck) << r->message;
+    EXPECT_NE(r->message.find("start farther from surfaces"), std::string::npos) << r->message;
   }
   fs::remove_all(dir);
 }
