@@ -657,7 +657,8 @@ Result<RecoveryReport> recover_impl(
 
   // The damaged file's own statistics, when its summary survived.
   std::optional<uint64_t> declared_messages;
-  if (auto rd = Reader::open_bytes(file); rd && rd->statistics() && rd->has_summary()) {
+  auto rd = Reader::open_bytes(file);
+  if (rd && rd->statistics() && rd->has_summary()) {
     // A summary without a CRC may itself be damaged: its count is used only when it agrees
     // with the per-channel counts and with what the file could hold (a message record is at
     // least 31 bytes, in the file or in a chunk's uncompressed records).
@@ -761,6 +762,19 @@ Result<RecoveryReport> recover_impl(
         },
         *value);
     if (!st) return st;
+  }
+  // A channel without messages (and a schema no channel with messages uses) may be only in
+  // the summary: it was dropped while recover said nothing was lost.
+  if (rd && rd->has_summary()) {
+    const uint64_t at = rd->footer() ? rd->footer()->summary_start : 0;
+    for (const auto& [id, s] : rd->schemas()) {
+      if (r.schemas.count(id)) continue;
+      if (Status st = r.add_schema(s, at); !st) return st;
+    }
+    for (const auto& [id, c] : rd->channels()) {
+      if (r.remap.count(id)) continue;
+      if (Status st = r.add_channel(c, at); !st) return st;
+    }
   }
   if (!ended) {
     r.rep.unfinished = true;

@@ -8,10 +8,12 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "log/mcap/mcap.hpp"
 
@@ -145,6 +147,31 @@ int check(const std::string& path, const std::string& expect_path) {
   for (const auto& p : check_file(path)) {
     std::cerr << "doctor: " << p.message << "\n";
     rc = 1;
+  }
+  // recover keeps every channel, also those without messages that @mcap/core writes in the
+  // summary only (they were dropped while recover said nothing was lost).
+  {
+    std::ifstream in(path, std::ios::binary);
+    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+    std::vector<uint8_t> out;
+    auto rep = recover_buffer(bytes, path, &out, {});
+    auto back = rep ? Reader::open_bytes(FileBytes::own(std::move(out), path + " (recovered)"))
+                    : semexp::Result<Reader>(rep.status());
+    if (!rep || !rep->lossless() || !back) {
+      std::cerr << path << ": recover: "
+                << (rep ? (back ? "lost something" : back.status().message())
+                        : rep.status().message())
+                << "\n";
+      rc = 1;
+    } else {
+      std::map<uint16_t, Channel> in_channels(r->channels().begin(), r->channels().end());
+      std::map<uint16_t, Channel> out_channels(back->channels().begin(), back->channels().end());
+      if (in_channels != out_channels) {
+        std::cerr << path << ": recover kept " << out_channels.size() << " of "
+                  << in_channels.size() << " channels\n";
+        rc = 1;
+      }
+    }
   }
   if (rc == 0)
     std::cout << path << ": semexp reads what @mcap/core wrote (" << total << " messages)\n";
