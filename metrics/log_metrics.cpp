@@ -10,8 +10,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include "log/log_reader.hpp"
+#include "log/topics.hpp"
 #include "pipeline/mapping/background_mesh.hpp"
 #include "replay/replayer.hpp"
+#include "semexp/run_event.pb.h"
 #include "sim/sha256.hpp"
 
 namespace semexp::metrics {
@@ -331,6 +333,30 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   if (!r) return r.status();
   if (!failure.is_ok()) return failure;
   m.log_warnings = std::move(r->log_warnings);
+  // A flight's log ends with its run-end event. One cut by a crash and recovered reads without
+  // a warning, yet its final values are of the moment it was cut, not of the flight's end.
+  {
+    bool started = false, ended = false;
+    log::ReadFilter f;
+    f.topics = {std::string(log::kTopicRunEvents)};
+    (void)reader->read(f, [&](const mcap::MessageView& v) {
+      auto e = reader->decode<semexp::RunEvent>(v);
+      if (!e) return true;
+      started = started || e->kind() == semexp::RunEvent::KIND_RUN_START;
+      ended = ended || e->kind() == semexp::RunEvent::KIND_RUN_END ||
+              e->kind() == semexp::RunEvent::KIND_ERROR;
+      return true;
+    });
+    if (started && !ended) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%s: the flight's run-end event is missing: the log was cut at %.3f s, "
+                    "before the flight ended (recovered after a crash?); the final values are "
+                    "of that time",
+                    log_path.c_str(), double(last_ns) / 1e9);
+      m.log_warnings.emplace_back(buf);
+    }
+  }
   (void)final_state;
   if (!last) return error(ErrorCode::kBadInput, log_path + ": the log holds no pipeline calls");
   m.final_values = last->values();

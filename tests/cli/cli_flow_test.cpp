@@ -141,6 +141,29 @@ TEST(CliMetrics, ExploredVolumeIsOfTheRegion) {
   EXPECT_NEAR(j["explored_volume_share"].get<double>(), v / region_m3, 1e-4);
 }
 
+// A flight's log cut by a crash and recovered reads without a reader warning; its metrics
+// once looked like a whole flight's. The missing run-end event is now a log warning.
+TEST(CliMetrics, ARecoveredCutLogIsMarked) {
+  const fs::path dir = scratch();
+  const fs::path log = record_short_flight(dir), cut = dir / "cut.mcap", rec = dir / "rec.mcap";
+  {
+    const std::string bytes = slurp(log);
+    std::ofstream(cut, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size() / 2));
+  }
+  const CliRun r = semexp({"recover", cut.string(), "-o", rec.string()}, dir);
+  ASSERT_EQ(r.code, 3) << r.err;
+  const fs::path mj = dir / "metrics.json";
+  const CliRun m = semexp({"metrics", rec.string(), "--metrics-json", mj.string()}, dir);
+  ASSERT_EQ(m.code, 0) << m.err;
+  const auto j = nlohmann::json::parse(slurp(mj));
+  ASSERT_TRUE(j["run"].contains("log_warnings")) << j["run"].dump();
+  EXPECT_NE(j["run"]["log_warnings"].dump().find("run-end event is missing"), std::string::npos);
+  // The whole log has its run end: no warning.
+  const CliRun whole = semexp({"metrics", log.string(), "--metrics-json", mj.string()}, dir);
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  EXPECT_FALSE(nlohmann::json::parse(slurp(mj))["run"].contains("log_warnings"));
+}
+
 TEST(CliMetrics, JsonHasEveryFinalValueAndTheSeries) {
   const fs::path dir = scratch();
   const fs::path log = record_short_flight(dir);
