@@ -46,10 +46,11 @@ struct RunHeader {
   std::string config_yaml;           // the resolved configuration of the run
   std::string pipeline_config_yaml;  // the pipeline's, for replay
   uint64_t seed = 0;
-  std::string method;        // "semantic" or "classic"
-  std::string scene_name;    // ground-truth scene (simulated runs)
-  std::string scene_sha256;  // hex
-  std::string source;        // "sim", "tum:<sequence>", a flight id
+  std::string method;                  // "semantic" or "classic"
+  std::string scene_name;              // ground-truth scene (simulated runs)
+  std::string scene_sha256;            // hex
+  std::string scene_instances_sha256;  // hex, the instance table's file (see RunInfo)
+  std::string source;                  // "sim", "tum:<sequence>", a flight id
 };
 
 class LogWriter {

@@ -16,6 +16,7 @@ semexp::RunInfo to_run_info(const RunHeader& header) {
   info.set_method(header.method);
   info.set_scene_name(header.scene_name);
   info.set_scene_sha256(header.scene_sha256);
+  info.set_scene_instances_sha256(header.scene_instances_sha256);
   info.set_source(header.source);
   return info;
 }

@@ -253,11 +253,11 @@ Result<RunMetrics> metrics_from_log(const std::string& log_path, const LogMetric
   }
   auto scene = sim::load_scene(scene_path);
   if (!scene) return scene.status();
-  if (options.check_checksum && !info.scene_sha256().empty() &&
-      scene->checksum() != info.scene_sha256()) {
-    return error(ErrorCode::kBadInput, scene_path + ": checksum " + scene->checksum() +
-                                           " differs from the log's " + info.scene_sha256() + " (" +
-                                           log_path + " was recorded on another scene)");
+  if (options.check_checksum) {
+    if (Status s = sim::check_scene_is_logged(*scene, scene_path, info.scene_sha256(),
+                                              info.scene_instances_sha256(), log_path);
+        !s)
+      return s;
   }
   auto pconfig = replay::logged_pipeline_config(*reader);
   if (!pconfig) return pconfig.status();

@@ -174,6 +174,7 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
   ro.header.method = method_name(rc.method);
   ro.header.scene_name = rc.scene;
   ro.header.scene_sha256 = scene->checksum();
+  ro.header.scene_instances_sha256 = scene->instances_checksum();
   ro.header.source = "sim";
   auto rec_or = Recorder::open(options.output, ro, pc, rc.seed);
   if (!rec_or) return rec_or.status();

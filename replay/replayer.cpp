@@ -282,6 +282,7 @@ Result<ReplayResult> replay_log(const std::string& path, const ReplayOptions& op
     h.method = info.method();
     h.scene_name = info.scene_name();
     h.scene_sha256 = info.scene_sha256();
+    h.scene_instances_sha256 = info.scene_instances_sha256();
     h.source = "replay:" + path;
     auto w = log::LogWriter::open(options.output, log::LogWriterOptions{}, h);
     if (!w) return w.status();

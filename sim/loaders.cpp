@@ -231,6 +231,7 @@ Result<Scene> load_bundled_scene(const std::string& ply_path, const std::string&
   d.vertex_colors = std::move(mesh->colors);
   d.faces = std::move(mesh->faces);
   d.checksum = sha256_hex(bytes->data(), bytes->size());
+  d.instances_checksum = sha256_hex(jbytes->data(), jbytes->size());
   return Scene::create(std::move(d), ply_path);
 }
 
@@ -367,6 +368,7 @@ Result<Scene> load_matterport_scene(const std::string& ply_path, const std::stri
   d.vertex_colors = std::move(mesh->colors);
   d.faces = std::move(mesh->faces);
   d.checksum = sha256_hex(bytes->data(), bytes->size());
+  d.instances_checksum = sha256_hex(hbytes->data(), hbytes->size());
   return Scene::create(std::move(d), ply_path);
 }
 

@@ -45,6 +45,7 @@ Result<Scene> Scene::create(SceneData data, const std::string& label) {
   Scene s;
   s.name_ = std::move(data.name);
   s.checksum_ = std::move(data.checksum);
+  s.instances_checksum_ = std::move(data.instances_checksum);
   s.instances_ = std::move(data.instances);
   s.faces_.reserve(data.faces.size());
   s.face_instance_.reserve(data.faces.size());
@@ -199,6 +200,26 @@ std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& s
   std::map<std::string, uint32_t> counts;
   for (const auto& i : scene.instances()) ++counts[i.class_name];
   return {counts.begin(), counts.end()};
+}
+
+Status check_scene_is_logged(const Scene& scene, const std::string& scene_path,
+                             const std::string& logged_sha256,
+                             const std::string& logged_instances_sha256,
+                             const std::string& log_path) {
+  if (!logged_sha256.empty() && scene.checksum() != logged_sha256) {
+    return Status(ErrorCode::kBadInput, scene_path + ": checksum " + scene.checksum() +
+                                            " differs from the log's " + logged_sha256 + " (" +
+                                            log_path + " was recorded on another scene)");
+  }
+  if (!logged_instances_sha256.empty() && scene.instances_checksum() != logged_instances_sha256) {
+    return Status(ErrorCode::kBadInput,
+                  scene_path + ": the instance table's checksum " +
+                      (scene.instances_checksum().empty() ? std::string("(none)")
+                                                          : scene.instances_checksum()) +
+                      " differs from the log's " + logged_instances_sha256 + " (" + log_path +
+                      " was recorded with other instances or classes)");
+  }
+  return Status::ok();
 }
 
 }  // namespace semexp::sim

@@ -38,6 +38,9 @@ struct SceneData {
   std::vector<std::array<uint8_t, 3>> vertex_colors;  // one per vertex, or empty: grey
   std::vector<Instance> instances;  // aabb and num_faces are recomputed from the faces
   std::string checksum;             // sha256 hex of the source file bytes ("" in memory)
+  // sha256 hex of the file the instance table came from when it is not the mesh file (the
+  // bundled format's instances JSON, a Matterport3D .house); "" otherwise.
+  std::string instances_checksum;
 };
 
 // Immutable after creation; every accessor is const and thread safe for concurrent reads.
@@ -64,6 +67,7 @@ class Scene {
   Eigen::AlignedBox3f bounds() const { return bounds_; }
   std::string name() const { return name_; }
   std::string checksum() const { return checksum_; }
+  std::string instances_checksum() const { return instances_checksum_; }
   uint32_t skipped_degenerate_faces() const { return skipped_degenerate_; }
   // Instances of the table left without a face (none given, or all degenerate): they are not
   // in instances(), since nothing of them can be seen or reconstructed.
@@ -71,7 +75,7 @@ class Scene {
 
  private:
   std::string name_;
-  std::string checksum_;
+  std::string checksum_, instances_checksum_;
   std::vector<Eigen::Vector3f> vertices_;
   std::vector<std::array<uint32_t, 3>> faces_;
   std::vector<uint32_t> face_instance_;
@@ -81,6 +85,14 @@ class Scene {
   uint32_t skipped_degenerate_ = 0;
   std::vector<std::string> faceless_;
 };
+
+// Checks that `scene` is the one a log was recorded on: its mesh file's checksum and, when the
+// log names it, its instance table's (an edited table changes what counts as an object).
+// Empty logged checksums are not checked. The error names both paths.
+Status check_scene_is_logged(const Scene& scene, const std::string& scene_path,
+                             const std::string& logged_sha256,
+                             const std::string& logged_instances_sha256,
+                             const std::string& log_path);
 
 // Options of the loaders.
 struct LoadOptions {

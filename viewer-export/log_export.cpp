@@ -129,12 +129,11 @@ Result<ExportInput> export_input_from_log(const std::string& log_path,
     if (!scene_path.empty()) {
       auto scene = sim::load_scene(scene_path);
       if (!scene) return scene.status();
-      const std::string& logged = reader->run_info().scene_sha256();
-      if (!logged.empty() && scene->checksum() != logged) {
-        return error(ErrorCode::kBadInput, scene_path + ": checksum " + scene->checksum() +
-                                               " differs from the log's " + logged + " (" +
-                                               log_path + " was recorded on another scene)");
-      }
+      const auto& info = reader->run_info();
+      if (Status s = sim::check_scene_is_logged(*scene, scene_path, info.scene_sha256(),
+                                                info.scene_instances_sha256(), log_path);
+          !s)
+        return s;
       GroundTruthMesh gt;
       gt.name = "scene";
       gt.mesh.vertices = scene->vertices();

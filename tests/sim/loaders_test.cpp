@@ -65,6 +65,25 @@ TEST(Loaders, BundledFormatInAllPlyEncodings) {
   }
 }
 
+// A log names its scene's mesh and instance table by checksum: an edited instances JSON (a
+// chair relabelled) once passed, and changed which objects were to be found.
+TEST(Loaders, TheInstanceTableIsPartOfTheScenesIdentity) {
+  auto s = load_scene(fixture("tiny_scene.ply"));
+  ASSERT_TRUE(s.is_ok()) << s.status().message();
+  const std::string mesh = file_sha256(fixture("tiny_scene.ply"));
+  const std::string table = file_sha256(fixture("tiny_instances.json"));
+  EXPECT_EQ(s->instances_checksum(), table);
+  EXPECT_TRUE(check_scene_is_logged(*s, "scene", mesh, table, "run.mcap").is_ok());
+  EXPECT_TRUE(check_scene_is_logged(*s, "scene", mesh, "", "run.mcap").is_ok());  // older log
+  EXPECT_TRUE(check_scene_is_logged(*s, "scene", "", "", "run.mcap").is_ok());
+  const Status other_mesh = check_scene_is_logged(*s, "scene", "00", table, "run.mcap");
+  EXPECT_NE(other_mesh.message().find("recorded on another scene"), std::string::npos);
+  const Status other_table = check_scene_is_logged(*s, "scene", mesh, "00", "run.mcap");
+  EXPECT_NE(other_table.message().find("recorded with other instances or classes"),
+            std::string::npos)
+      << other_table.message();
+}
+
 TEST(Loaders, MatterportHouseSegmentation) {
   auto s = load_scene(fixture("house_fixture.ply"));
   ASSERT_TRUE(s.is_ok()) << s.status().message();
@@ -91,6 +110,7 @@ TEST(Loaders, MatterportHouseSegmentation) {
   EXPECT_EQ(none, 12u);
   EXPECT_EQ(s->vertex_colors()[8], (std::array<uint8_t, 3>{200, 40, 40}));
   EXPECT_EQ(s->checksum(), file_sha256(fixture("house_fixture.ply")));
+  EXPECT_EQ(s->instances_checksum(), file_sha256(fixture("house_fixture.house")));
 }
 
 TEST(Loaders, ObjNodesAsInstances) {
