@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <optional>
@@ -20,6 +21,7 @@
 #include "cli/verb.hpp"
 #include "metrics/metrics_file.hpp"
 #include "metrics/report.hpp"
+#include "sim/sha256.hpp"
 
 namespace semexp::cli {
 namespace {
@@ -83,7 +85,26 @@ struct RunSpec {
   std::string scene, method;
   uint64_t seed;
   fs::path dir;
+  // What it is recorded with, as its `recorded` marker holds it (one key: value per line).
+  std::string settings;
 };
+
+std::string run_settings(const std::string& scene, const std::string& method, uint64_t seed,
+                         const CampaignArgs& a, const std::string& config_sha256) {
+  return "scene: " + scene + "\nmethod: " + method + "\nseed: " + std::to_string(seed) +
+         "\nmax_time: " + (a.max_time > 0 ? std::to_string(a.max_time) : "(the config's)") +
+         "\nconfig: " + (a.config.empty() ? "(none)" : a.config + " sha256 " + config_sha256) +
+         "\n";
+}
+
+// The first line of `a` that `b` does not have ("" when they agree).
+std::string first_difference(const std::string& a, const std::string& b) {
+  std::istringstream sa(a);
+  for (std::string line; std::getline(sa, line);) {
+    if (b.find(line + "\n") == std::string::npos) return line;
+  }
+  return a == b ? "" : "(its settings)";
+}
 
 // Runs `argv` as a child process with stdout and stderr into `log`; returns its pid.
 pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
@@ -122,7 +143,7 @@ std::string run_one(const RunSpec& r, const CampaignArgs& a) {
     if (a.max_time > 0) argv.insert(argv.end(), {"--max-time", std::to_string(a.max_time)});
     const int rc = wait_for(spawn(argv, out));
     if (rc != 0) return "record exited with " + std::to_string(rc) + " (see " + out.string() + ")";
-    std::ofstream(done) << "ok\n";
+    std::ofstream(done) << r.settings;
   }
   const int rc = wait_for(spawn(
       {"semexp", "metrics", log.string(), "--metrics-json", (r.dir / "metrics.json").string()},
@@ -169,13 +190,47 @@ int run_campaign(const CampaignArgs& a) {
     std::cerr << "semexp campaign: -j: must be in 1..64\n";
     return kExitBadInput;
   }
+  std::string config_sha256;
+  if (!a.config.empty()) {
+    std::ifstream in(a.config, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    if (!in && !in.eof()) {
+      std::cerr << "semexp campaign: --config: " << a.config << ": cannot read\n";
+      return kExitBadInput;
+    }
+    config_sha256 = sim::sha256_hex(text.data(), text.size());
+  }
   std::vector<RunSpec> runs;
   for (const auto& scene : a.scenes) {
     for (const auto& m : methods) {
       for (uint64_t s : *seeds) {
         const std::string name = scene_run_name(scene) + "-" + m + "-" + std::to_string(s);
-        runs.push_back({scene, m, s, fs::path(a.output) / "runs" / name});
+        runs.push_back({scene, m, s, fs::path(a.output) / "runs" / name,
+                        run_settings(scene, m, s, a, config_sha256)});
       }
+    }
+  }
+  // Resuming keeps what was recorded: into runs recorded with other settings (another config
+  // or --max-time) it would mix their results with the new ones under one report. Markers of
+  // older campaigns ("ok") say nothing and are kept.
+  {
+    std::vector<std::string> stale;
+    std::string why;
+    for (const RunSpec& r : runs) {
+      std::ifstream in(r.dir / "recorded", std::ios::binary);
+      if (!in) continue;
+      const std::string had((std::istreambuf_iterator<char>(in)), {});
+      if (had == "ok\n" || had == r.settings) continue;
+      if (stale.empty()) why = first_difference(had, r.settings);
+      stale.push_back(r.dir.string());
+    }
+    if (!stale.empty()) {
+      std::cerr << "semexp campaign: " << stale.front()
+                << (stale.size() > 1 ? " and " + std::to_string(stale.size() - 1) + " more runs"
+                                     : std::string())
+                << (stale.size() > 1 ? " were" : " was") << " recorded with other settings (" << why
+                << "); give another -o, or remove those runs to record them again\n";
+      return kExitBadInput;
     }
   }
   // A job is one child process running one whole run (record then metrics) via this binary.

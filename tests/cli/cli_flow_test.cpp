@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -306,6 +307,13 @@ TEST(CliCampaign, RunsEveryFlightRecordsFailuresResumesAndReports) {
   EXPECT_EQ(r.code, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("4 runs: 2 kept from before, 2 failed"), std::string::npos) << r.out;
   EXPECT_EQ(fs::last_write_time(kept), stamp);
+  EXPECT_EQ(slurp(kept), before);
+  // Resumed with other settings: refused, rather than reporting the 2 s runs as 3 s ones.
+  auto longer = args;
+  *std::find(longer.begin(), longer.end(), "2") = "3";  // --max-time
+  r = semexp(longer, dir);
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("recorded with other settings (max_time: 2"), std::string::npos) << r.err;
   EXPECT_EQ(slurp(kept), before);
 
   // semexp report over the campaign folder gives the same runs.
