@@ -1,10 +1,12 @@
 #include "recorder/run_config.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "common/config_binding.hpp"
 #include "common/read_file.hpp"
 #include "pipeline/config_describe.hpp"
+#include "sim/scene.hpp"
 
 namespace semexp::sim {
 
@@ -159,6 +161,26 @@ Status RunConfig::validate() const {
     return error(ErrorCode::kInvalidArgument, "planning_margin: must be in [0, 1] m");
   if (Status s = camera.validate(); !s) return prefixed(s, "camera");
   if (Status s = detector.validate(); !s) return prefixed(s, "detector");
+  // The simulated detector reports classes of the scenes' vocabulary; a misspelt class, or
+  // classes of interest it never reports, found no object and said nothing.
+  for (const auto& c : detector.classes) {
+    const auto& known = sim::known_classes();
+    if (std::find(known.begin(), known.end(), c) == known.end())
+      return error(ErrorCode::kInvalidArgument, "detector.classes: unknown class '" + c + "'");
+  }
+  if (!detector.classes.empty() &&
+      std::none_of(pipeline.classes_of_interest.begin(), pipeline.classes_of_interest.end(),
+                   [&](const std::string& c) {
+                     return std::find(detector.classes.begin(), detector.classes.end(), c) !=
+                            detector.classes.end();
+                   })) {
+    std::string want, have;
+    for (const auto& c : pipeline.classes_of_interest) want += (want.empty() ? "" : ", ") + c;
+    for (const auto& c : detector.classes) have += (have.empty() ? "" : ", ") + c;
+    return error(ErrorCode::kInvalidArgument,
+                 "pipeline.classes_of_interest [" + want +
+                     "]: the detector reports none of them (detector.classes [" + have + "])");
+  }
   if (Status s = mav.validate(); !s) return prefixed(s, "mav");
   if (mav.rate_hz < camera_rate_hz)
     return error(ErrorCode::kInvalidArgument, "mav.rate_hz: must be at least camera_rate_hz");

@@ -502,7 +502,12 @@ Result<Scene> load_assimp_scene(const std::string& path, const LoadOptions& opti
   // From the path, not the bytes: text formats reference side files (buffers, materials).
   const aiScene* ai = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_SortByPType);
   if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
-    return Status(ErrorCode::kBadInput, path + ": " + importer.GetErrorString());
+    // assimp leaves its error empty for a file it read that holds no mesh.
+    std::string why = importer.GetErrorString();
+    if (why.empty()) {
+      why = ai && ai->mNumMeshes == 0 ? "the file holds no mesh" : "assimp could not import it";
+    }
+    return Status(ErrorCode::kBadInput, path + ": " + why);
   }
   const auto& patterns =
       options.name_patterns.empty() ? default_name_patterns() : options.name_patterns;

@@ -571,6 +571,16 @@ TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
   auto bad = recorder::parse_run_config("pipeline:\n  planner:\n    alpha_ent: 0.9\n", "run.yaml");
   ASSERT_FALSE(bad.is_ok());
   EXPECT_NE(bad.status().message().find("run.yaml"), std::string::npos) << bad.status().message();
+  // A class the detector cannot report, or classes of interest it never reports, found no
+  // object without a word.
+  for (const auto& [yaml, what] :
+       {std::pair{"detector:\n  classes: [unicorn]\n", "detector.classes: unknown class 'unicorn'"},
+        std::pair{"pipeline:\n  classes_of_interest: [table]\n",
+                  "the detector reports none of them (detector.classes [chair])"}}) {
+    auto c = recorder::parse_run_config(yaml, "run.yaml");
+    ASSERT_FALSE(c.is_ok()) << yaml;
+    EXPECT_NE(c.status().message().find(what), std::string::npos) << c.status().message();
+  }
   auto unknown = recorder::parse_run_config("max_tiem: 3\n", "run.yaml");
   ASSERT_FALSE(unknown.is_ok());
   EXPECT_NE(unknown.status().message().find("max_tiem"), std::string::npos);

@@ -217,6 +217,20 @@ std::string write_gltf(const std::filesystem::path& dir, const std::string& node
   return path;
 }
 
+TEST(Loaders, AGltfWithoutMeshesSaysSo) {
+  // assimp's error is empty for it: the message was "scene.gltf: ".
+  const auto dir = std::filesystem::temp_directory_path() / "semexp_gltf_nomesh";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "scene.gltf").string();
+  std::ofstream(path) << R"({"asset":{"version":"2.0"},"nodes":[{"name":"x"}],)"
+                      << R"("scenes":[{"nodes":[0]}],"scene":0})";
+  auto s = load_scene(path);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.status().message().find("scene.gltf: the file holds no mesh"), std::string::npos)
+      << s.status().message();
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Loaders, GltfRootNodeTransformIsApplied) {
   // One top-level node becomes assimp's root: its translation was once dropped.
   const auto dir = std::filesystem::temp_directory_path() / "semexp_gltf_root";
