@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "foxglove/FrameTransform.pb.h"
 #include "foxglove/PoseInFrame.pb.h"
@@ -59,6 +60,17 @@ Result<recorder::FlightResult> record(const recorder::RunConfig& c, const fs::pa
   return recorder::run_sim_flight(o);
 }
 
+// Replays `log` with verification, expecting it to verify; the result (none on failure).
+std::optional<replay::ReplayResult> verified(const fs::path& log) {
+  replay::ReplayOptions ro;
+  ro.verify = true;
+  auto r = replay::replay_log(log.string(), ro);
+  EXPECT_TRUE(r.is_ok()) << r.status().message();
+  if (!r.is_ok()) return std::nullopt;
+  EXPECT_FALSE(r->divergence) << log << ": " << r->divergence->describe();
+  return std::move(r).value();
+}
+
 // Every message of a log with its wall-clock fields cleared, as (topic, log time, bytes).
 std::vector<std::tuple<std::string, uint64_t, std::string>> normalised(const fs::path& path) {
   auto r = log::LogReader::open(path.string());
@@ -100,11 +112,8 @@ TEST(RecordReplay, SameSeedSameLogAndVerifiedReplay) {
     ASSERT_EQ(ma[i], mb[i]) << "message " << i << " on " << std::get<0>(ma[i]);
   }
 
-  replay::ReplayOptions ro;
-  ro.verify = true;
-  auto r = replay::replay_log((dir / "a.mcap").string(), ro);
-  ASSERT_TRUE(r.is_ok()) << r.status().message();
-  EXPECT_FALSE(r->divergence) << r->divergence->describe();
+  auto r = verified(dir / "a.mcap");
+  ASSERT_TRUE(r);
   EXPECT_EQ(r->frames, a->progress.frames);
   EXPECT_EQ(r->plans, a->progress.plans);
 
@@ -203,11 +212,8 @@ TEST(RecordReplay, OrderWithinALogTimeIsNotRelied) {
   copy_log(
       dir / "a.mcap", dir / "reversed.mcap", [](const mcap::MessageView&, std::string&) {}, {},
       /*reverse_ties=*/true);
-  replay::ReplayOptions ro;
-  ro.verify = true;
-  auto rep = replay::replay_log((dir / "reversed.mcap").string(), ro);
-  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
-  EXPECT_FALSE(rep->divergence) << rep->divergence->describe();
+  auto rep = verified(dir / "reversed.mcap");
+  ASSERT_TRUE(rep);
   EXPECT_GT(rep->plans, 0u);
   fs::remove_all(dir);
 }
@@ -309,11 +315,7 @@ TEST(RecordReplay, AReplaysLogVerifies) {
   ro.output = (dir / "b.mcap").string();
   auto rep = replay::replay_log((dir / "a.mcap").string(), ro);
   ASSERT_TRUE(rep.is_ok()) << rep.status().message();
-  replay::ReplayOptions verify;
-  verify.verify = true;
-  auto again = replay::replay_log((dir / "b.mcap").string(), verify);
-  ASSERT_TRUE(again.is_ok()) << again.status().message();
-  EXPECT_FALSE(again->divergence) << again->divergence->describe();
+  EXPECT_TRUE(verified(dir / "b.mcap"));
   auto poses = [](const fs::path& p) {
     std::vector<std::string> out;
     auto r = mcap::Reader::open(p.string());
@@ -542,11 +544,8 @@ TEST(RecordReplay, TumSequenceImportsAndReplays) {
   auto r = recorder::import_tum(seq.string(), (dir / "tum.mcap").string(), o);
   ASSERT_TRUE(r.is_ok()) << r.status().message();
   EXPECT_EQ(r->frames, 6u);
-  replay::ReplayOptions ro;
-  ro.verify = true;
-  auto rep = replay::replay_log((dir / "tum.mcap").string(), ro);
-  ASSERT_TRUE(rep.is_ok()) << rep.status().message();
-  EXPECT_FALSE(rep->divergence);
+  auto rep = verified(dir / "tum.mcap");
+  ASSERT_TRUE(rep);
   EXPECT_EQ(rep->frames, 6u);
   // A bad image is named with the list entry that named it.
   std::ofstream(seq / "depth" / "0003.png", std::ios::trunc).close();
@@ -584,40 +583,31 @@ TEST(RecordReplay, BadConfigurationsAreRefusedBeforeAnythingIsWritten) {
   auto unknown = recorder::parse_run_config("max_tiem: 3\n", "run.yaml");
   ASSERT_FALSE(unknown.is_ok());
   EXPECT_NE(unknown.status().message().find("max_tiem"), std::string::npos);
-  // A start outside the region to explore once ran to 'exploration complete' over 0 m3.
+  // Flights refused before anything is recorded, each once flown:
+  // - a start outside the region to explore ran to 'exploration complete' over 0 m3;
+  // - flight heights that miss the region were ignored (goals anywhere);
+  // - a start above the flight heights was accepted;
+  // - a start inside a closed solid, 0.4 m from its faces, flew a whole run from within it.
   auto outside = short_run(1.0);
   outside.start_position = {100.0f, 100.0f, 1.0f};
-  auto o = record(outside, dir / "outside.mcap");
-  ASSERT_FALSE(o.is_ok());
-  EXPECT_NE(o.status().message().find("outside the region"), std::string::npos)
-      << o.status().message();
-  EXPECT_FALSE(fs::exists(dir / "outside.mcap"));
-  // Flight heights that miss the region were ignored (goals anywhere), and a start above them
-  // was accepted.
   auto heights = short_run(1.0);
   heights.flight_z_min = 5.0f;
   heights.flight_z_max = 6.0f;
-  auto h = record(heights, dir / "heights.mcap");
-  ASSERT_FALSE(h.is_ok());
-  EXPECT_NE(h.status().message().find("misses the region to explore"), std::string::npos)
-      << h.status().message();
   auto high = short_run(1.0);
   high.start_position.z() = high.flight_z_max + 0.3f;
-  auto hi = record(high, dir / "high.mcap");
-  ASSERT_FALSE(hi.is_ok());
-  EXPECT_NE(hi.status().message().find("is outside flight_z_min/flight_z_max"), std::string::npos)
-      << hi.status().message();
-  EXPECT_FALSE(fs::exists(dir / "high.mcap"));
-  // A start inside a closed solid, 0.4 m from its faces, once flew a whole run from within it.
   auto inside = short_run(1.0);
   inside.scene = "tests/data/sim/tiny_scene.ply";
   inside.start_position = {0.0f, -0.9f, 0.375f};  // the table's centre
   inside.mav.radius = 0.1f;
-  auto in = record(inside, dir / "inside.mcap");
-  ASSERT_FALSE(in.is_ok());
-  EXPECT_NE(in.status().message().find("is in collision: inside"), std::string::npos)
-      << in.status().message();
-  EXPECT_FALSE(fs::exists(dir / "inside.mcap"));
+  for (const auto& [config, what] : {std::pair{outside, "outside the region"},
+                                     std::pair{heights, "misses the region to explore"},
+                                     std::pair{high, "is outside flight_z_min/flight_z_max"},
+                                     std::pair{inside, "is in collision: inside"}}) {
+    auto r = record(config, dir / "refused.mcap");
+    ASSERT_FALSE(r.is_ok()) << what;
+    EXPECT_NE(r.status().message().find(what), std::string::npos) << r.status().message();
+    EXPECT_FALSE(fs::exists(dir / "refused.mcap")) << what;
+  }
   fs::remove_all(dir);
 }
 
