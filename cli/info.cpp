@@ -108,17 +108,54 @@ void print_text(const log::FileSummary& s) {
     std::cout << "problems:      " << s.problems.size() << " (semexp doctor lists them)\n";
   }
   std::cout << "channels:      " << s.channels.size() << "\n";
-  size_t topic_w = 5, schema_w = 6;
+  // Names as a terminal shows them: control characters (a tab, an escape sequence in a topic
+  // another tool wrote) as \xNN, so they cannot break the table or the terminal.
+  // So are the bidirectional controls (U+202A..U+202E, U+2066..U+2069), which reorder the
+  // text around them. Columns are aligned by code points.
+  auto shown = [](const std::string& t) {
+    std::string out;
+    for (size_t i = 0; i < t.size(); ++i) {
+      const auto u = static_cast<unsigned char>(t[i]);
+      const auto next = [&](size_t k) {
+        return i + k < t.size() ? static_cast<unsigned char>(t[i + k]) : 0;
+      };
+      char buf[12];
+      if (u < 0x20 || u == 0x7F) {
+        std::snprintf(buf, sizeof buf, "\\x%02X", u);
+        out += buf;
+      } else if (u == 0xE2 && ((next(1) == 0x80 && next(2) >= 0xAA && next(2) <= 0xAE) ||
+                               (next(1) == 0x81 && next(2) >= 0xA6 && next(2) <= 0xA9))) {
+        std::snprintf(buf, sizeof buf, "\\u%04X",
+                      unsigned(0x2000 + ((next(1) & 0x3F) << 6) + (next(2) & 0x3F)));
+        out += buf;
+        i += 2;
+      } else {
+        out += t[i];
+      }
+    }
+    return out;
+  };
+  auto width = [](const std::string& t) {
+    return size_t(std::count_if(t.begin(), t.end(), [](char ch) {
+      return (static_cast<unsigned char>(ch) & 0xC0) != 0x80;
+    }));
+  };
+  size_t topic_w = 5, schema_w = 6, encoding_w = 8;
   for (const auto& c : s.channels) {
-    topic_w = std::max(topic_w, c.topic.size());
-    schema_w = std::max(schema_w, c.schema.size());
+    topic_w = std::max(topic_w, width(shown(c.topic)));
+    schema_w = std::max(schema_w, width(shown(c.schema)));
+    encoding_w = std::max(encoding_w, width(shown(c.message_encoding)));
   }
-  auto pad = [](const std::string& t, size_t w) { return t + std::string(w - t.size(), ' '); };
+  auto pad = [&](const std::string& t, size_t w) {
+    const size_t n = width(t);
+    return t + std::string(w > n ? w - n : 1, ' ');
+  };
   std::cout << "  " << pad("id", 5) << pad("topic", topic_w + 2) << pad("schema", schema_w + 2)
-            << pad("encoding", 10) << pad("messages", 10) << "rate (Hz)\n";
+            << pad("encoding", encoding_w + 2) << pad("messages", 10) << "rate (Hz)\n";
   for (const auto& c : s.channels) {
-    std::cout << "  " << pad(std::to_string(c.id), 5) << pad(c.topic, topic_w + 2)
-              << pad(c.schema.empty() ? "-" : c.schema, schema_w + 2) << pad(c.message_encoding, 10)
+    std::cout << "  " << pad(std::to_string(c.id), 5) << pad(shown(c.topic), topic_w + 2)
+              << pad(c.schema.empty() ? "-" : shown(c.schema), schema_w + 2)
+              << pad(shown(c.message_encoding), encoding_w + 2)
               << pad(std::to_string(c.message_count), 10) << fixed(c.rate_hz, 2) << "\n";
   }
 }

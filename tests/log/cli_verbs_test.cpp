@@ -105,6 +105,33 @@ TEST(LogCliInfo, JsonDescribesTheFixture) {
   EXPECT_NE(text.out.find("crc:           ok"), std::string::npos);
 }
 
+// Names from another tool as a terminal shows them: control characters and bidirectional
+// controls escaped, an encoding longer than its column (it once made the padding wrap round).
+TEST(LogCliInfo, TheTableEscapesControlCharactersAndFitsLongNames) {
+  const std::string path = temp_path("names.mcap");
+  {
+    auto w = mcap::Writer::open(path, {});
+    ASSERT_TRUE(w.is_ok());
+    auto a = (*w)->add_channel(0, "/tab\there\x1b[31m", "application/x-long-encoding");
+    auto b = (*w)->add_channel(0,
+                               "/rtl\xe2\x80\xae"
+                               "abc",
+                               "json");
+    ASSERT_TRUE(a.is_ok() && b.is_ok());
+    const uint8_t bytes[] = {'{', '}'};
+    ASSERT_TRUE((*w)->write_message(*a, 0, 1, 1, bytes));
+    ASSERT_TRUE((*w)->write_message(*b, 0, 2, 2, bytes));
+    ASSERT_TRUE((*w)->close());
+  }
+  const CliRun r = semexp({"info", path});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("/tab\\x09here\\x1B[31m"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("/rtl\\u202Eabc"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("application/x-long-encoding  1"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find('\t'), std::string::npos);
+  EXPECT_EQ(r.out.find('\x1b'), std::string::npos);
+}
+
 TEST(LogCliInfo, WorksOnOtherProfilesAndUnchunkedFilesWithoutSummary) {
   const std::string path = temp_path("other.mcap");
   {
