@@ -19,6 +19,7 @@
 #include <string_view>
 
 #include "cli/verb.hpp"
+#include "common/read_file.hpp"
 #include "metrics/metrics_file.hpp"
 #include "metrics/report.hpp"
 #include "sim/sha256.hpp"
@@ -192,13 +193,12 @@ int run_campaign(const CampaignArgs& a) {
   }
   std::string config_sha256;
   if (!a.config.empty()) {
-    std::ifstream in(a.config, std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), {});
-    if (!in && !in.eof()) {
-      std::cerr << "semexp campaign: --config: " << a.config << ": cannot read\n";
+    auto text = read_file(a.config);
+    if (!text) {
+      std::cerr << "semexp campaign: --config: " << text.status().message() << "\n";
       return kExitBadInput;
     }
-    config_sha256 = sim::sha256_hex(text.data(), text.size());
+    config_sha256 = sim::sha256_hex(text->data(), text->size());
   }
   std::vector<RunSpec> runs;
   for (const auto& scene : a.scenes) {

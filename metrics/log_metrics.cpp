@@ -163,25 +163,19 @@ Eigen::AlignedBox3f explored_region(const std::string& run_config_yaml,
     }
     return r.isEmpty() || !r.min().allFinite() || !r.max().allFinite() ? b : r;
   };
-  Eigen::AlignedBox3f region = scene_bounds;
-  // A box that misses the scene altogether is the region itself (nothing of the scene in it).
-  auto within = [&](const Eigen::AlignedBox3f& b) {
-    const Eigen::AlignedBox3f both = region.intersection(b);
-    region = both.isEmpty() ? b : both;
-  };
+  Eigen::AlignedBox3f bounds, map_bounds;
   try {
     const YAML::Node root = YAML::Load(run_config_yaml);
     if (root.IsMap()) {
-      if (const auto b = box_of(root["bounds"]); !b.isEmpty()) within(b);
+      bounds = box_of(root["bounds"]);
       const YAML::Node p = root["pipeline"];
-      if (p && p.IsMap() && p["background"] && p["background"].IsMap()) {
-        if (const auto b = box_of(p["background"]["bounds"]); !b.isEmpty()) within(b);
-      }
+      if (p && p.IsMap() && p["background"] && p["background"].IsMap())
+        map_bounds = box_of(p["background"]["bounds"]);
     }
   } catch (const YAML::Exception&) {
     // Not a run configuration (an imported log's source description): the scene's bounds.
   }
-  return region;
+  return sim::explored_region(scene_bounds, bounds, map_bounds);
 }
 
 Result<std::string> file_sha256(const std::string& path) {

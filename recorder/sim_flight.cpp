@@ -116,9 +116,8 @@ Result<FlightResult> run_sim_flight(const FlightOptions& options) {
                      (rc.bounds.isEmpty() ? " (the scene's bounds)" : " (bounds)"));
   }
   // The explored volume shown is of the region, as `semexp metrics` counts it.
-  Eigen::AlignedBox3f explored = region.intersection(scene->bounds());
-  if (!pc.background.bounds.isEmpty() && !explored.intersection(pc.background.bounds).isEmpty())
-    explored = explored.intersection(pc.background.bounds);
+  const Eigen::AlignedBox3f explored =
+      sim::explored_region(scene->bounds(), rc.bounds, pc.background.bounds);
   if (pc.background.bounds.isEmpty()) {
     // Grown by two voxels: the map updates only voxels whose centre lies inside its bounds, and
     // the voxels holding the surfaces on the region's faces (the floor at its bottom, the outer

@@ -202,6 +202,18 @@ std::vector<std::pair<std::string, uint32_t>> instances_per_class(const Scene& s
   return {counts.begin(), counts.end()};
 }
 
+Eigen::AlignedBox3f explored_region(const Eigen::AlignedBox3f& scene_bounds,
+                                    const Eigen::AlignedBox3f& bounds,
+                                    const Eigen::AlignedBox3f& map_bounds) {
+  Eigen::AlignedBox3f region = scene_bounds;
+  for (const Eigen::AlignedBox3f* b : {&bounds, &map_bounds}) {
+    if (b->isEmpty()) continue;
+    const Eigen::AlignedBox3f both = region.intersection(*b);
+    region = both.isEmpty() ? *b : both;
+  }
+  return region;
+}
+
 Status check_scene_is_logged(const Scene& scene, const std::string& scene_path,
                              const std::string& logged_sha256,
                              const std::string& logged_instances_sha256,

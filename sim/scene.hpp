@@ -86,6 +86,14 @@ class Scene {
   std::vector<std::string> faceless_;
 };
 
+// The region a flight explores: its configured `bounds` (empty: the scene's bounds), within the
+// scene's bounds and within the map's configured `map_bounds` (empty: none). A box that misses
+// the region so far is taken as it is (nothing of the scene lies in it). Both the recorder's
+// progress and `semexp metrics` measure the explored volume in it.
+Eigen::AlignedBox3f explored_region(const Eigen::AlignedBox3f& scene_bounds,
+                                    const Eigen::AlignedBox3f& bounds,
+                                    const Eigen::AlignedBox3f& map_bounds);
+
 // Checks that `scene` is the one a log was recorded on: its mesh file's checksum and, when the
 // log names it, its instance table's (an edited table changes what counts as an object).
 // Empty logged checksums are not checked. The error names both paths.
